@@ -80,9 +80,9 @@ fn bench(c: &mut Criterion) {
     let progress = Progress::new();
     c.bench_function("march_32_columns_256_steps", |b| {
         b.iter(|| {
-            let mut st = BlockState::zeros(stepper.n_track(), nl);
+            let st = BlockState::zeros(stepper.n_track(), nl);
             stepper
-                .march(&mut st, true, &mut Harmonic(0), &mut Sink, &progress)
+                .march(st, true, &mut Harmonic(0), &mut Sink, &progress)
                 .unwrap();
         })
     });
@@ -90,9 +90,9 @@ fn bench(c: &mut Criterion) {
     let reps = 5;
     let t0 = Instant::now();
     for _ in 0..reps {
-        let mut st = BlockState::zeros(stepper.n_track(), nl);
+        let st = BlockState::zeros(stepper.n_track(), nl);
         stepper
-            .march(&mut st, true, &mut Harmonic(0), &mut Sink, &progress)
+            .march(st, true, &mut Harmonic(0), &mut Sink, &progress)
             .unwrap();
     }
     let secs = t0.elapsed().as_secs_f64() / reps as f64;

@@ -136,7 +136,7 @@ pub fn run_monte_carlo(
             let (first, count, nl) = (blk.first, blk.count, blk.nl);
             let mut input =
                 SampledIrregularity::new(sys, omegas, amplitudes, settings.seed, first, count, nl);
-            let mut st = if states.is_empty() {
+            let st = if states.is_empty() {
                 BlockState::zeros(stepper.n_track(), nl)
             } else {
                 // r_s = Σ a_k Re(e^{i(φ_ks + Ω_k x_1(0))} e^{iω_k (t − t_j)}): combine unit states
@@ -165,7 +165,7 @@ pub fn run_monte_carlo(
                 exceed_steps: vec![0; count],
                 exceed_per_step: vec![0; n_steps + 1],
             };
-            stepper.march(&mut st, states.is_empty(), &mut input, &mut rec, progress)?;
+            stepper.march(st, states.is_empty(), &mut input, &mut rec, progress)?;
             Ok((
                 rec.sum,
                 rec.sum_sq,

@@ -5,6 +5,15 @@
 //! history `b = M(a0 x + a2 v + a) + C(a1 x + v)`, then
 //! `a_{n+1} = a0 (x_{n+1} − x_n) − a2 v_n − a_n`, `v_{n+1} = v_n + Δt/2 (a_n + a_{n+1})`.
 //!
+//! ## History form of the track state
+//! The track marches the history vectors `u = a0 x + a2 v + a`, `w = a1 x + v` instead of
+//! `(x, v, a)`: substituting the update above gives `w_{n+1} = 2 a1 x_{n+1} − w_n` and
+//! `u_{n+1} = 4 a0 x_{n+1} − 2 a1 w_n − u_n` (using `a0 = a1²`, `a2 = 2 a1`), so two vectors
+//! are the whole state, and `b = M u + C w` reads them directly. Displacement, velocity and
+//! acceleration are formed only at the DOFs an output reads: `x_{n+1}` is the solve's result,
+//! `v_{n+1} = w_{n+1} − a1 x_{n+1}`, `a_{n+1} = a0 x_{n+1} − u_n`. A step moves three track
+//! vectors through the cache instead of four and a ring.
+//!
 //! ## Exact moving contact
 //! The four contact forces `λ_j = k_h (z_wj − N_jᵀ x_t − r_j)` load the vehicle by `−E λ` and
 //! the track by `N λ`. Writing `x_v = x_v⁰ − A_v⁻¹ E λ` and `x_t = x_t⁰ + Y λ` with
@@ -60,6 +69,32 @@ impl Newmark {
     /// The history coefficients `(p, q, m)` with `b = p x + q v + m a`, from mass and damping.
     pub fn history(&self, m: f64, c: f64) -> [f64; 3] {
         [self.a0 * m + self.a1 * c, self.a2 * m + c, m]
+    }
+
+    /// The history pair `(u, w) = (a0 x + a2 v + a, a1 x + v)` of a state.
+    #[inline(always)]
+    pub fn history_of_state(&self, x: f64, v: f64, a: f64) -> (f64, f64) {
+        (
+            self.a0.mul_add(x, self.a2.mul_add(v, a)),
+            self.a1.mul_add(x, v),
+        )
+    }
+
+    /// The history pair of the next step from the new displacement `xn` and the current pair:
+    /// `(4 a0 xn − 2 a1 w − u, 2 a1 xn − w)`.
+    #[inline(always)]
+    pub fn advance_history(&self, xn: f64, u: f64, w: f64) -> (f64, f64) {
+        (
+            (4.0 * self.a0).mul_add(xn, (-2.0 * self.a1).mul_add(w, -u)),
+            (2.0 * self.a1).mul_add(xn, -w),
+        )
+    }
+
+    /// Velocity and acceleration at the new displacement `xn` from the new `w` and the old `u`:
+    /// `(w_new − a1 xn, a0 xn − u_old)`.
+    #[inline(always)]
+    pub fn rates_of_history(&self, xn: f64, u_old: f64, w_new: f64) -> (f64, f64) {
+        ((-self.a1).mul_add(xn, w_new), self.a0.mul_add(xn, -u_old))
     }
 
     /// Moves the state to the new displacement `xn`:
@@ -133,13 +168,13 @@ impl Csr {
     }
 }
 
-/// The history right-hand side `b = M u + C w`, `u = a0 x + a2 v + a`, `w = a1 x + v`, fused with
-/// the Newmark update of the previous step.
+/// The history right-hand side `b = M u + C w` of the track, fused with the step from the
+/// previous solve.
 ///
-/// One pass over the track rows: row `i` is moved to its new state, its `u` and `w` go into a
-/// small ring buffer, and row `i − reach` of the *next* step's `b` is formed from the ring
-/// (all its neighbours are updated by then). The state is read once a step, `u` and `w` never
-/// go to memory, and `b` costs `nnz(M) + nnz(C)` multiply-adds instead of `3 nnz(M ∪ C)`.
+/// One pass over the track rows: row `i` of `(u, w)` is moved to the next step (its new
+/// displacement is `b_i`), and row `i − reach` of the *next* step's `b` is formed (all its
+/// neighbours are moved by then) and goes through the forward sweep at once. The state is read
+/// once a step and `b` costs `nnz(M) + nnz(C)` multiply-adds.
 #[derive(Clone, Debug, Default)]
 struct History {
     m: Csr,
@@ -157,80 +192,123 @@ impl History {
         History { m, c, reach }
     }
 
-    fn ring_size(&self) -> usize {
-        (2 * self.reach + 1).next_power_of_two()
-    }
-
-    /// `b_r` from rows of `u`, `w` held in the ring (index `j & mask`).
+    /// `b_r = (M u + C w)_r`.
     #[inline(always)]
-    fn row<const NL: usize>(&self, r: usize, u: &[Row<NL>], w: &[Row<NL>], mask: usize) -> Row<NL> {
-        let am = Self::product::<NL>(&self.m, r, u, mask);
-        let ac = Self::product::<NL>(&self.c, r, w, mask);
-        std::array::from_fn(|g| std::array::from_fn(|q| am[g][q] + ac[g][q]))
-    }
-
-    /// Row `r` of `mat · src`.
-    #[inline(always)]
-    fn product<const NL: usize>(mat: &Csr, r: usize, src: &[Row<NL>], mask: usize) -> Row<NL> {
+    fn row<const NL: usize>(&self, r: usize, u: &[Row<NL>], w: &[Row<NL>]) -> Row<NL> {
         let mut acc = [[0.0; LANES]; NL];
+        Self::accumulate::<NL>(&mut acc, &self.m, r, u);
+        Self::accumulate::<NL>(&mut acc, &self.c, r, w);
+        acc
+    }
+
+    /// `acc += (mat · src)_r`.
+    #[inline(always)]
+    fn accumulate<const NL: usize>(acc: &mut Row<NL>, mat: &Csr, r: usize, src: &[Row<NL>]) {
         let (cols, vals) = (
             &mat.col[mat.start[r]..mat.start[r + 1]],
             &mat.val[mat.start[r]..mat.start[r + 1]],
         );
         for (&j, &c) in cols.iter().zip(vals) {
-            let s = &src[j as usize & mask];
+            let s = &src[j as usize];
             for g in 0..NL {
                 for q in 0..LANES {
                     acc[g][q] = c.mul_add(s[g][q], acc[g][q]);
                 }
             }
         }
-        acc
     }
 
-    /// With `advance`: moves `(x, v, a)` to the new displacements held in `b` and replaces `b`
-    /// by the next step's history; without: just forms `b` from the current state. Each row of
-    /// `b` goes through the forward sweep of `factor` as soon as it is formed (rows below it are
-    /// done by then), so `b` leaves holding `R⁻¹ b` and the solve only has its backward sweep left.
-    #[allow(clippy::too_many_arguments)]
+    /// With `advance`: moves `(u, w)` to the new displacements held in `b` and replaces `b`
+    /// by the next step's history; without: just forms `b` from the current `(u, w)`. Each row
+    /// of `b` goes through the forward sweep of `factor` as soon as it is formed (rows below it
+    /// are done by then), so `b` leaves holding `R⁻¹ b` and the solve only has its backward
+    /// sweep left.
     fn pass<const NL: usize>(
         &self,
         nm: &Newmark,
         advance: bool,
-        x: &mut [Row<NL>],
-        v: &mut [Row<NL>],
-        a: &mut [Row<NL>],
+        u: &mut [Row<NL>],
+        w: &mut [Row<NL>],
         b: &mut [Row<NL>],
-        ring: &mut [Row<NL>],
         factor: &BandedCholesky,
     ) {
-        let n = x.len();
-        let size = self.ring_size();
-        let mask = size - 1;
-        let (ru, rw) = ring.split_at_mut(size);
-        let half_dt = 0.5 * nm.dt;
+        let n = u.len();
         for i in 0..n + self.reach {
-            if i < n {
-                let (xi, vi, ai) = (&mut x[i], &mut v[i], &mut a[i]);
-                let (u, w) = (&mut ru[i & mask], &mut rw[i & mask]);
+            if advance && i < n {
+                let (ui, wi, xn) = (&mut u[i], &mut w[i], &b[i]);
                 for g in 0..NL {
                     for q in 0..LANES {
-                        if advance {
-                            let xn = b[i][g][q];
-                            let an = nm.a0 * (xn - xi[g][q]) - nm.a2 * vi[g][q] - ai[g][q];
-                            vi[g][q] += half_dt * (ai[g][q] + an);
-                            ai[g][q] = an;
-                            xi[g][q] = xn;
-                        }
-                        u[g][q] = nm.a0.mul_add(xi[g][q], nm.a2.mul_add(vi[g][q], ai[g][q]));
-                        w[g][q] = nm.a1.mul_add(xi[g][q], vi[g][q]);
+                        (ui[g][q], wi[g][q]) = nm.advance_history(xn[g][q], ui[g][q], wi[g][q]);
                     }
                 }
             }
             if i >= self.reach {
                 let r = i - self.reach;
-                b[r] = self.row::<NL>(r, ru, rw, mask);
+                b[r] = self.row::<NL>(r, u, w);
                 factor.forward_row::<NL>(r, b);
+            }
+        }
+    }
+}
+
+/// Displacement, velocity and acceleration at the track DOFs the outputs read (the march keeps
+/// the track in history form, see the module docs): `values[(q · n_dofs + s) · nl + l]` for
+/// quantity `q` and slot `s`.
+struct TrackObservation {
+    dofs: Vec<usize>,
+    nl: usize,
+    values: Vec<Lane>,
+}
+
+impl TrackObservation {
+    fn new(dofs: Vec<usize>, nl: usize) -> Self {
+        let values = vec![ZERO_LANE; 3 * dofs.len() * nl];
+        TrackObservation { dofs, nl, values }
+    }
+
+    fn at(&self, quantity: Quantity, slot: usize, l: usize) -> &Lane {
+        &self.values[((quantity as usize) * self.dofs.len() + slot) * self.nl + l]
+    }
+
+    /// From a state in `(x, v, a)` form.
+    fn from_state(&mut self, x: &[Lane], v: &[Lane], a: &[Lane]) {
+        let (nd, nl) = (self.dofs.len(), self.nl);
+        for (s, &d) in self.dofs.iter().enumerate() {
+            for l in 0..nl {
+                for (q, src) in [x, v, a].into_iter().enumerate() {
+                    self.values[(q * nd + s) * nl + l] = src[d * nl + l];
+                }
+            }
+        }
+    }
+
+    /// Before a history pass: the new displacements (the solve's result `xn`) and the old `u`
+    /// (kept in the acceleration slots until [`Self::finish`]).
+    fn capture(&mut self, xn: &[Lane], u: &[Lane]) {
+        let (nd, nl) = (self.dofs.len(), self.nl);
+        for (s, &d) in self.dofs.iter().enumerate() {
+            for l in 0..nl {
+                self.values[s * nl + l] = xn[d * nl + l];
+                self.values[(2 * nd + s) * nl + l] = u[d * nl + l];
+            }
+        }
+    }
+
+    /// After the pass: velocity and acceleration from the new `w`.
+    fn finish(&mut self, w: &[Lane], nm: &Newmark) {
+        let (nd, nl) = (self.dofs.len(), self.nl);
+        for (s, &d) in self.dofs.iter().enumerate() {
+            for l in 0..nl {
+                let (x, u_old, w_new) = (
+                    self.values[s * nl + l],
+                    self.values[(2 * nd + s) * nl + l],
+                    w[d * nl + l],
+                );
+                for q in 0..LANES {
+                    let (v, a) = nm.rates_of_history(x[q], u_old[q], w_new[q]);
+                    self.values[(nd + s) * nl + l][q] = v;
+                    self.values[(2 * nd + s) * nl + l][q] = a;
+                }
             }
         }
     }
@@ -277,6 +355,8 @@ pub struct Stepper<'s> {
     qv: [[f64; N_WHEELS]; N_DOF],
     etqv: [[f64; N_WHEELS]; N_WHEELS],
     outputs: Vec<OutputDef>,
+    /// the track DOFs the outputs read, sorted
+    observed: Vec<usize>,
 }
 
 /// A block of consecutive columns marched by one thread: columns `first .. first + count`,
@@ -398,7 +478,22 @@ impl<'s> Stepper<'s> {
             hv,
             qv,
             etqv,
+            observed: Vec::new(),
             outputs,
+        };
+        stepper.observed = {
+            let mut d: Vec<usize> = stepper
+                .outputs
+                .iter()
+                .flat_map(|o| &o.terms)
+                .filter_map(|(src, _)| match *src {
+                    Source::Track { dof, .. } => Some(dof),
+                    _ => None,
+                })
+                .collect();
+            d.sort_unstable();
+            d.dedup();
+            d
         };
         if let Some(track) = &sys.track {
             let mut a = SymBanded::zeros(nt, track.stiffness.kd());
@@ -484,7 +579,8 @@ impl<'s> Stepper<'s> {
             .map_or(0.0, |f| f.flops_per_column());
         let contact =
             4.0 * 2.0 * self.mean_influence_length() * 4.0 / 4.0 * 4.0 + 2.0 * 16.0 + 2.0 * 40.0;
-        let update = 7.0 * (nt + N_DOF as f64);
+        // track: history form (3 multiply-adds a DOF); vehicle: (x, v, a) update
+        let update = 6.0 * nt + 7.0 * N_DOF as f64;
         let vehicle = 2.0 * 3.0 * (N_DOF * N_DOF) as f64 + 2.0 * (N_DOF * N_DOF) as f64;
         hist + solve + contact + update + vehicle
     }
@@ -598,7 +694,13 @@ impl<'s> Stepper<'s> {
         }
     }
 
-    fn record_outputs(&self, st: &BlockState, lam: &[Lane], out: &mut [Lane]) {
+    fn record_outputs(
+        &self,
+        st: &BlockState,
+        track: &TrackObservation,
+        lam: &[Lane],
+        out: &mut [Lane],
+    ) {
         let nl = st.nl;
         for (o, def) in self.outputs.iter().enumerate() {
             for l in 0..nl {
@@ -610,11 +712,10 @@ impl<'s> Stepper<'s> {
                             Quantity::Velocity => &st.vv[dof * nl + l],
                             Quantity::Acceleration => &st.av[dof * nl + l],
                         },
-                        Source::Track { quantity, dof } => match quantity {
-                            Quantity::Displacement => &st.xt[dof * nl + l],
-                            Quantity::Velocity => &st.vt[dof * nl + l],
-                            Quantity::Acceleration => &st.at[dof * nl + l],
-                        },
+                        Source::Track { quantity, dof } => {
+                            let slot = self.observed.binary_search(&dof).unwrap_or_default();
+                            track.at(quantity, slot, l)
+                        }
                         Source::Contact { wheel } => &lam[wheel * nl + l],
                     };
                     axpy(&mut acc, c, x);
@@ -624,31 +725,32 @@ impl<'s> Stepper<'s> {
         }
     }
 
-    /// The fused track pass (see [`History`]) on a block's state.
+    /// The fused track pass (see [`History`]) on a block's history `(u, w)`.
     fn track_pass<const NL: usize>(
         &self,
         advance: bool,
-        st: &mut BlockState,
+        u: &mut [Lane],
+        w: &mut [Lane],
         rhs: &mut [Lane],
-        ring: &mut [Row<NL>],
     ) {
-        let Some(factor) = &self.track_factor else {
-            return;
-        };
-        let (x, v, a) = (
-            rows_mut(&mut st.xt),
-            rows_mut(&mut st.vt),
-            rows_mut(&mut st.at),
-        );
-        self.history
-            .pass::<NL>(&self.newmark, advance, x, v, a, rows_mut(rhs), ring, factor);
+        if let Some(factor) = &self.track_factor {
+            self.history.pass::<NL>(
+                &self.newmark,
+                advance,
+                rows_mut(u),
+                rows_mut(w),
+                rows_mut(rhs),
+                factor,
+            );
+        }
     }
 
     /// Marches one block of `st.nl · LANES` columns from its initial state through all steps.
     /// `rest`: the state is zero and the initial acceleration follows from the t = 0 load.
+    /// The state is consumed: the track part becomes the history form (see the module docs).
     pub fn march(
         &self,
-        st: &mut BlockState,
+        st: BlockState,
         rest: bool,
         input: &mut dyn BlockInput,
         rec: &mut dyn Recorder,
@@ -668,14 +770,13 @@ impl<'s> Stepper<'s> {
 
     fn march_nl<const NL: usize>(
         &self,
-        st: &mut BlockState,
+        mut st: BlockState,
         rest: bool,
         input: &mut dyn BlockInput,
         rec: &mut dyn Recorder,
         progress: &Progress,
     ) -> Result<()> {
         let (nl, nt) = (st.nl, self.nt);
-        let mut ring = vec![[ZERO_LANE; NL]; 2 * self.history.ring_size()];
         let (mut r_max, mut lam_max) = (0.0f64, 0.0f64);
         let nm = self.newmark;
         let every = self.sys.run.output_every;
@@ -695,15 +796,27 @@ impl<'s> Stepper<'s> {
             .as_ref()
             .map(|t| Contacts::at(t, &self.sys.wheel_positions(0)));
         input.irregularity(0, &mut r);
-        self.contact_forces_of(st, &contacts0, &r, &mut lam);
+        self.contact_forces_of(&st, &contacts0, &r, &mut lam);
         if rest {
-            self.rest_acceleration(st, &contacts0, &lam);
+            self.rest_acceleration(&mut st, &contacts0, &lam);
         }
+        let mut observed = TrackObservation::new(self.observed.clone(), nl);
+        observed.from_state(&st.xt, &st.vt, &st.at);
         rec.contact_forces(0, &lam);
-        self.record_outputs(st, &lam, &mut out);
+        self.record_outputs(&st, &observed, &lam, &mut out);
         rec.record(0, &out);
+
+        // the track state in history form, in place: u over x, w over v
+        let (mut u, mut w) = (std::mem::take(&mut st.xt), std::mem::take(&mut st.vt));
+        let at = std::mem::take(&mut st.at);
+        for ((u, w), a) in u.iter_mut().zip(w.iter_mut()).zip(&at) {
+            for q in 0..LANES {
+                (u[q], w[q]) = nm.history_of_state(u[q], w[q], a[q]);
+            }
+        }
+        drop(at);
         // history of the first step; later ones come out of the fused update
-        self.track_pass::<NL>(false, st, &mut rhs_t, &mut ring);
+        self.track_pass::<NL>(false, &mut u, &mut w, &mut rhs_t);
 
         for n in 1..=self.sys.run.n_steps {
             let (contacts, sinv) = self.contact_step(n, &mut y, &mut range)?;
@@ -799,12 +912,17 @@ impl<'s> Stepper<'s> {
                 }
             }
 
-            self.track_pass::<NL>(true, st, &mut rhs_t, &mut ring);
+            let record = n % every == 0;
+            if record {
+                observed.capture(&rhs_t, &u);
+            }
+            self.track_pass::<NL>(true, &mut u, &mut w, &mut rhs_t);
             nm.advance(&mut st.xv, &mut st.vv, &mut st.av, &xv0);
 
             rec.contact_forces(n, &lam);
-            if n % every == 0 {
-                self.record_outputs(st, &lam, &mut out);
+            if record {
+                observed.finish(&w, &nm);
+                self.record_outputs(&st, &observed, &lam, &mut out);
                 rec.record(n / every, &out);
             }
             if n % REPORT_EVERY == 0 {

@@ -74,7 +74,7 @@ pub fn run_pem(
             let nl = blk.nl;
             let (k0, k1) = (blk.first / 2, (blk.first + blk.count) / 2);
             let (w, a) = (&omegas[k0..k1], &amplitudes[k0..k1]);
-            let mut st = match sys.run.start {
+            let st = match sys.run.start {
                 Start::Steady => {
                     let states = w
                         .iter()
@@ -106,7 +106,7 @@ pub fn run_pem(
                 data: vec![[0.0; LANES]; n_times * n_out * nl],
             };
             let rest = sys.run.start != Start::Steady;
-            stepper.march(&mut st, rest, &mut input, &mut rec, progress)?;
+            stepper.march(st, rest, &mut input, &mut rec, progress)?;
             Ok(rec.data)
         })
         .collect::<Result<Vec<_>>>()?;
