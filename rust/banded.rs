@@ -267,11 +267,34 @@ impl BandedLdlt<f64> {
     }
 }
 
+/// Which end of a sweep row holds the row computed just before (nearest the diagonal).
+#[derive(Clone, Copy)]
+enum Newest {
+    First,
+    Last,
+}
+
 /// `acc -= Σ_k c[k] · rows[k]` with two interleaved partial sums per lane (FMA latency), and
 /// explicit `mul_add` so that the compiler emits fused multiply-adds (it does not contract
-/// `a - b * c` by itself). `rows` and `c` have equal lengths: the zip has no bounds checks.
+/// `a - b * c` by itself). The row computed just before (`newest`) is subtracted last, after the
+/// partial sums are folded: a sweep row then waits on its predecessor for one FMA only, not for
+/// a chain through all its entries. `rows` and `c` have equal lengths.
 #[inline(always)]
-fn subtract_rows<const NL: usize>(acc: &mut [Lane; NL], c: &[f64], rows: &[[Lane; NL]]) {
+fn subtract_rows<const NL: usize>(
+    acc: &mut [Lane; NL],
+    c: &[f64],
+    rows: &[[Lane; NL]],
+    newest: Newest,
+) {
+    let k = rows.len();
+    debug_assert_eq!(k, c.len());
+    if k == 0 {
+        return;
+    }
+    let (near, cn, rows, c) = match newest {
+        Newest::First => (&rows[0], c[0], &rows[1..], &c[1..]),
+        Newest::Last => (&rows[k - 1], c[k - 1], &rows[..k - 1], &c[..k - 1]),
+    };
     let mut odd = [[0.0; LANES]; NL];
     for (rr, cc) in rows.chunks_exact(2).zip(c.chunks_exact(2)) {
         let (n0, n1) = (-cc[0], -cc[1]);
@@ -294,7 +317,7 @@ fn subtract_rows<const NL: usize>(acc: &mut [Lane; NL], c: &[f64], rows: &[[Lane
     }
     for g in 0..NL {
         for q in 0..LANES {
-            acc[g][q] += odd[g][q];
+            acc[g][q] = (-cn).mul_add(near[g][q], acc[g][q] + odd[g][q]);
         }
     }
 }
@@ -378,7 +401,7 @@ impl BandedCholesky {
         let r = &self.lower[self.lower_start[i]..self.lower_start[i + 1]];
         let (done, rest) = x.split_at_mut(i);
         let mut acc: [Lane; NL] = std::array::from_fn(|g| rest[0][g]);
-        subtract_rows::<NL>(&mut acc, r, &done[self.first[i]..]);
+        subtract_rows::<NL>(&mut acc, r, &done[self.first[i]..], Newest::Last);
         scale_into(&mut rest[0], &acc, self.inv_diag[i]);
     }
 
@@ -388,7 +411,7 @@ impl BandedCholesky {
             let u = &self.upper[self.upper_start[i]..self.upper_start[i + 1]];
             let (head, tail) = x.split_at_mut(i + 1);
             let mut acc: [Lane; NL] = std::array::from_fn(|g| head[i][g]);
-            subtract_rows::<NL>(&mut acc, u, &tail[..u.len()]);
+            subtract_rows::<NL>(&mut acc, u, &tail[..u.len()], Newest::First);
             scale_into(&mut head[i], &acc, self.inv_diag[i]);
         }
     }

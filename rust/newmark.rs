@@ -29,7 +29,7 @@ use crate::dense::{inverse_fixed, Dense};
 use crate::error::{CoreError, Result};
 use crate::outputs::{OutputDef, OutputRequest, Quantity, Source};
 use crate::progress::Progress;
-use crate::scalar::{Lane, LANES, ZERO_LANE};
+use crate::scalar::{Lane, LaneVec, LANES, ZERO_LANE};
 use crate::system::CoupledSystem;
 use crate::track::Layer;
 use crate::vehicle::{N_DOF, N_WHEELS, WHEEL_DOF0};
@@ -271,7 +271,7 @@ impl TrackObservation {
     }
 
     /// From a state in `(x, v, a)` form.
-    fn from_state(&mut self, x: &[Lane], v: &[Lane], a: &[Lane]) {
+    fn set_from_state(&mut self, x: &[Lane], v: &[Lane], a: &[Lane]) {
         let (nd, nl) = (self.dofs.len(), self.nl);
         for (s, &d) in self.dofs.iter().enumerate() {
             for l in 0..nl {
@@ -390,18 +390,18 @@ pub fn column_blocks(n_cols: usize, block_columns: usize) -> Vec<ColumnBlock> {
 #[derive(Clone, Debug)]
 pub struct BlockState {
     pub nl: usize,
-    pub xv: Vec<Lane>,
-    pub vv: Vec<Lane>,
-    pub av: Vec<Lane>,
-    pub xt: Vec<Lane>,
-    pub vt: Vec<Lane>,
-    pub at: Vec<Lane>,
+    pub xv: LaneVec,
+    pub vv: LaneVec,
+    pub av: LaneVec,
+    pub xt: LaneVec,
+    pub vt: LaneVec,
+    pub at: LaneVec,
 }
 
 impl BlockState {
     pub fn zeros(n_track: usize, nl: usize) -> Self {
-        let v = vec![ZERO_LANE; N_DOF * nl];
-        let t = vec![ZERO_LANE; n_track * nl];
+        let v = LaneVec::zeros(N_DOF * nl);
+        let t = LaneVec::zeros(n_track * nl);
         BlockState {
             nl,
             xv: v.clone(),
@@ -783,7 +783,7 @@ impl<'s> Stepper<'s> {
         let mut r = vec![ZERO_LANE; N_WHEELS * nl];
         let mut lam = vec![ZERO_LANE; N_WHEELS * nl];
         let mut out = vec![ZERO_LANE; self.outputs.len() * nl];
-        let mut rhs_t = vec![ZERO_LANE; nt * nl];
+        let mut rhs_t = LaneVec::zeros(nt * nl);
         let mut rhs_v = vec![ZERO_LANE; N_DOF * nl];
         let mut xv0 = vec![ZERO_LANE; N_DOF * nl];
         let mut y: [Vec<f64>; N_WHEELS] = std::array::from_fn(|_| vec![0.0; nt]);
@@ -801,7 +801,7 @@ impl<'s> Stepper<'s> {
             self.rest_acceleration(&mut st, &contacts0, &lam);
         }
         let mut observed = TrackObservation::new(self.observed.clone(), nl);
-        observed.from_state(&st.xt, &st.vt, &st.at);
+        observed.set_from_state(&st.xt, &st.vt, &st.at);
         rec.contact_forces(0, &lam);
         self.record_outputs(&st, &observed, &lam, &mut out);
         rec.record(0, &out);
@@ -809,7 +809,7 @@ impl<'s> Stepper<'s> {
         // the track state in history form, in place: u over x, w over v
         let (mut u, mut w) = (std::mem::take(&mut st.xt), std::mem::take(&mut st.vt));
         let at = std::mem::take(&mut st.at);
-        for ((u, w), a) in u.iter_mut().zip(w.iter_mut()).zip(&at) {
+        for ((u, w), a) in u.iter_mut().zip(w.iter_mut()).zip(at.iter()) {
             for q in 0..LANES {
                 (u[q], w[q]) = nm.history_of_state(u[q], w[q], a[q]);
             }

@@ -73,3 +73,44 @@ pub type Lane = [f64; LANES];
 
 /// The zero lane.
 pub const ZERO_LANE: Lane = [0.0; LANES];
+
+/// One [`Lane`] on a cache line of its own alignment.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct CacheLine(Lane);
+
+const _: () = assert!(std::mem::size_of::<CacheLine>() == std::mem::size_of::<Lane>());
+
+/// A vector of lanes starting on a cache-line boundary, so that no 512-bit load or store of a
+/// lane splits across two lines (a `Vec<Lane>` from the allocator sits 16 bytes off one, and
+/// split accesses cost the march about a fifth of its time). Dereferences to `[Lane]`.
+#[derive(Clone, Default)]
+pub struct LaneVec(Vec<CacheLine>);
+
+impl LaneVec {
+    pub fn zeros(n: usize) -> Self {
+        LaneVec(vec![CacheLine(ZERO_LANE); n])
+    }
+}
+
+impl std::ops::Deref for LaneVec {
+    type Target = [Lane];
+    fn deref(&self) -> &[Lane] {
+        // SAFETY: `CacheLine` is `repr(C)` around one `Lane` with the same size (asserted
+        // above) and a stricter alignment, so `n` of them are laid out as `n` lanes.
+        unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast::<Lane>(), self.0.len()) }
+    }
+}
+
+impl std::ops::DerefMut for LaneVec {
+    fn deref_mut(&mut self) -> &mut [Lane] {
+        // SAFETY: as in `deref`; the borrow of `self.0` is unique.
+        unsafe { std::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast::<Lane>(), self.0.len()) }
+    }
+}
+
+impl std::fmt::Debug for LaneVec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
