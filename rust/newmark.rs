@@ -192,27 +192,52 @@ impl History {
         History { m, c, reach }
     }
 
-    /// `b_r = (M u + C w)_r`.
+    /// `b_r = (M u + C w)_r`, in two partial sums (even and odd entries of each row) so that
+    /// the multiply-adds of consecutive entries do not wait on each other.
     #[inline(always)]
     fn row<const NL: usize>(&self, r: usize, u: &[Row<NL>], w: &[Row<NL>]) -> Row<NL> {
-        let mut acc = [[0.0; LANES]; NL];
-        Self::accumulate::<NL>(&mut acc, &self.m, r, u);
-        Self::accumulate::<NL>(&mut acc, &self.c, r, w);
-        acc
+        let mut even = [[0.0; LANES]; NL];
+        let mut odd = [[0.0; LANES]; NL];
+        Self::accumulate::<NL>(&mut even, &mut odd, &self.m, r, u);
+        Self::accumulate::<NL>(&mut even, &mut odd, &self.c, r, w);
+        for g in 0..NL {
+            for q in 0..LANES {
+                even[g][q] += odd[g][q];
+            }
+        }
+        even
     }
 
-    /// `acc += (mat · src)_r`.
+    /// `even + odd += (mat · src)_r`, entries alternating between the two.
     #[inline(always)]
-    fn accumulate<const NL: usize>(acc: &mut Row<NL>, mat: &Csr, r: usize, src: &[Row<NL>]) {
+    fn accumulate<const NL: usize>(
+        even: &mut Row<NL>,
+        odd: &mut Row<NL>,
+        mat: &Csr,
+        r: usize,
+        src: &[Row<NL>],
+    ) {
         let (cols, vals) = (
             &mat.col[mat.start[r]..mat.start[r + 1]],
             &mat.val[mat.start[r]..mat.start[r + 1]],
         );
-        for (&j, &c) in cols.iter().zip(vals) {
+        for (j, c) in cols.chunks_exact(2).zip(vals.chunks_exact(2)) {
+            let (s0, s1) = (&src[j[0] as usize], &src[j[1] as usize]);
+            for g in 0..NL {
+                for q in 0..LANES {
+                    even[g][q] = c[0].mul_add(s0[g][q], even[g][q]);
+                    odd[g][q] = c[1].mul_add(s1[g][q], odd[g][q]);
+                }
+            }
+        }
+        if let (Some(&j), Some(&c)) = (
+            cols.chunks_exact(2).remainder().first(),
+            vals.chunks_exact(2).remainder().first(),
+        ) {
             let s = &src[j as usize];
             for g in 0..NL {
                 for q in 0..LANES {
-                    acc[g][q] = c.mul_add(s[g][q], acc[g][q]);
+                    even[g][q] = c.mul_add(s[g][q], even[g][q]);
                 }
             }
         }
@@ -427,6 +452,17 @@ pub trait Recorder {
     fn contact_forces(&mut self, _n: usize, _lambda: &[Lane]) {}
 }
 
+/// `row += c · x` for one track row. Not inlined: inlined into a loop over rows, LLVM
+/// vectorises across the rows with gathers and scatters (several times slower).
+#[inline(never)]
+fn add_scaled_row<const NL: usize>(row: &mut Row<NL>, c: f64, x: &Row<NL>) {
+    for g in 0..NL {
+        for q in 0..LANES {
+            row[g][q] = c.mul_add(x[g][q], row[g][q]);
+        }
+    }
+}
+
 #[inline(always)]
 fn axpy(acc: &mut Lane, c: f64, x: &Lane) {
     for q in 0..LANES {
@@ -577,8 +613,13 @@ impl<'s> Stepper<'s> {
             .track_factor
             .as_ref()
             .map_or(0.0, |f| f.flops_per_column());
-        let contact =
-            4.0 * 2.0 * self.mean_influence_length() * 4.0 / 4.0 * 4.0 + 2.0 * 16.0 + 2.0 * 40.0;
+        // per wheel: Y_j λ_j over its range (the influence length and the few DOFs the
+        // contact point spans) and N_jᵀ x⁰; then S⁻¹ g (4 × 4) and the vehicle's A_v⁻¹ E λ
+        let w = N_WHEELS as f64;
+        let contact = w * 2.0 * (self.mean_influence_length() + 4.0)
+            + w * 2.0 * 4.0
+            + 2.0 * w * w
+            + 2.0 * (N_DOF * N_WHEELS) as f64;
         // track: history form (3 multiply-adds a DOF); vehicle: (x, v, a) update
         let update = 6.0 * nt + 7.0 * N_DOF as f64;
         let vehicle = 2.0 * 3.0 * (N_DOF * N_DOF) as f64 + 2.0 * (N_DOF * N_DOF) as f64;
@@ -900,14 +941,13 @@ impl<'s> Stepper<'s> {
                 }
             }
             if contacts.is_some() {
+                // x_t = x_t⁰ + Σ_j Y_j λ_j, row by row with the block width known at compile time
+                let (rows, lam_rows) = (rows_mut::<NL>(&mut rhs_t), rows_mut::<NL>(&mut lam));
                 for j in 0..N_WHEELS {
                     let (lo, hi) = range[j];
-                    for i in lo..hi {
-                        let yi = y[j][i];
-                        for l in 0..nl {
-                            let lj = lam[j * nl + l];
-                            axpy(&mut rhs_t[i * nl + l], yi, &lj);
-                        }
+                    let lj = &lam_rows[j];
+                    for (row, &yi) in rows[lo..hi].iter_mut().zip(&y[j][lo..hi]) {
+                        add_scaled_row::<NL>(row, yi, lj);
                     }
                 }
             }
