@@ -4,7 +4,8 @@
 //! `r̃_j = α_k exp(iω_k (t − t_j))` with `α_k = sqrt(S_r(ω_k))`; the pseudo response `ũ(ω_k, t)`
 //! of every output gives `S_uu(ω_k, t) = |ũ|²` (done in Python). Frequencies are independent,
 //! so blocks of `block_columns / 2` frequencies march through all steps on separate threads;
-//! results land in block order, so they do not depend on the thread count.
+//! each block writes its own frequencies' slice of the result, so the numbers do not depend on
+//! the thread count and the result is the only copy of the responses.
 
 use crate::error::{CoreError, Result};
 use crate::excitation::PseudoExcitation;
@@ -17,7 +18,8 @@ use crate::system::{CoupledSystem, Start};
 use num_complex::Complex64 as C64;
 use rayon::prelude::*;
 
-/// Complex pseudo responses, `[output][time][frequency]`.
+/// Complex pseudo responses, `[frequency][output][time]` (a block's frequencies are one
+/// contiguous slice).
 #[derive(Clone, Debug)]
 pub struct PemResult {
     pub n_outputs: usize,
@@ -26,17 +28,25 @@ pub struct PemResult {
     pub data: Vec<C64>,
 }
 
-/// Stores every recorded lane of a block.
-struct BlockRecorder {
+/// Writes a block's recorded lanes into its slice of the result: column `2i` is the real and
+/// `2i + 1` the imaginary part of the block's frequency `i`.
+struct BlockRecorder<'a> {
     n_out: usize,
+    n_times: usize,
     nl: usize,
-    data: Vec<Lane>,
+    data: &'a mut [C64],
 }
 
-impl Recorder for BlockRecorder {
+impl Recorder for BlockRecorder<'_> {
     fn record(&mut self, k: usize, values: &[Lane]) {
-        let w = self.n_out * self.nl;
-        self.data[k * w..(k + 1) * w].copy_from_slice(values);
+        let n_freq = self.data.len() / (self.n_out * self.n_times);
+        for i in 0..n_freq {
+            let (cr, ci) = (2 * i, 2 * i + 1);
+            for o in 0..self.n_out {
+                let lane = |c: usize| values[o * self.nl + c / LANES][c % LANES];
+                self.data[(i * self.n_out + o) * self.n_times + k] = C64::new(lane(cr), lane(ci));
+            }
+        }
     }
 }
 
@@ -68,9 +78,20 @@ pub fn run_pem(
     let n_out = stepper.n_outputs();
     progress.set_total((blocks.len() * sys.run.n_steps) as u64);
 
-    let results: Vec<Vec<Lane>> = blocks
+    let n_freq = omegas.len();
+    let mut data = vec![C64::new(0.0, 0.0); n_freq * n_out * n_times];
+    let mut slices = Vec::with_capacity(blocks.len());
+    let mut rest = data.as_mut_slice();
+    for blk in &blocks {
+        let (head, tail) = rest.split_at_mut(blk.count / 2 * n_out * n_times);
+        slices.push(head);
+        rest = tail;
+    }
+
+    blocks
         .par_iter()
-        .map(|blk| {
+        .zip(slices)
+        .map(|(blk, slice)| {
             let nl = blk.nl;
             let (k0, k1) = (blk.first / 2, (blk.first + blk.count) / 2);
             let (w, a) = (&omegas[k0..k1], &amplitudes[k0..k1]);
@@ -102,33 +123,14 @@ pub fn run_pem(
             };
             let mut rec = BlockRecorder {
                 n_out,
+                n_times,
                 nl,
-                data: vec![[0.0; LANES]; n_times * n_out * nl],
+                data: slice,
             };
             let rest = sys.run.start != Start::Steady;
-            stepper.march(st, rest, &mut input, &mut rec, progress)?;
-            Ok(rec.data)
+            stepper.march(st, rest, &mut input, &mut rec, progress)
         })
-        .collect::<Result<Vec<_>>>()?;
-
-    let n_freq = omegas.len();
-    let mut data = vec![C64::new(0.0, 0.0); n_out * n_times * n_freq];
-    data.par_chunks_mut(n_times * n_freq)
-        .enumerate()
-        .for_each(|(o, chunk)| {
-            for (blk, res) in blocks.iter().zip(&results) {
-                let k0 = blk.first / 2;
-                for t in 0..n_times {
-                    let base = (t * n_out + o) * blk.nl;
-                    for i in 0..blk.count / 2 {
-                        let (cc, cs) = (2 * i, 2 * i + 1);
-                        let re = res[base + cc / LANES][cc % LANES];
-                        let im = res[base + cs / LANES][cs % LANES];
-                        chunk[t * n_freq + k0 + i] = C64::new(re, im);
-                    }
-                }
-            }
-        });
+        .collect::<Result<()>>()?;
     Ok(PemResult {
         n_outputs: n_out,
         n_times,

@@ -371,7 +371,7 @@ fn system_info<'py>(py: Python<'py>, params: &Bound<'py, PyDict>) -> PyResult<Bo
     Ok(d)
 }
 
-/// PEM: complex pseudo responses, flat `[output][time][frequency]`.
+/// PEM: complex pseudo responses, flat `[frequency][output][time]`.
 #[pyfunction]
 #[pyo3(signature = (params, outputs, omegas, amplitudes, threads=0, progress=None))]
 fn pem<'py>(

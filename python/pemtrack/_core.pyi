@@ -27,7 +27,8 @@ def pem(
     amplitudes: npt.NDArray[np.float64],
     threads: int = 0,
     progress: Callable[[int, int], object] | None = None,
-) -> npt.NDArray[np.complex128]: ...
+) -> npt.NDArray[np.complex128]:
+    """Complex pseudo responses, flat ``[frequency][output][time]``."""
 def monte_carlo(
     params: dict[str, Any],
     outputs: list[OutputTuple],

@@ -46,9 +46,12 @@ def _check_common(outputs: Sequence[str] | None, progress: ProgressCallback | No
 
 
 def _check_finite(values: np.ndarray, what: str) -> None:
-    # |ũ|² or Σu² overflowing is as bad as a NaN: say so instead of returning inf
-    peak = float(np.max(np.abs(values))) if values.size else 0.0
-    if not np.isfinite(peak) or not np.isfinite(peak * peak):
+    # |ũ|² or Σu² overflowing is as bad as a NaN: say so instead of returning inf. Real and
+    # imaginary parts by max and min (no temporary, NaN propagates): |z|² ≤ 2 max(|Re|, |Im|)².
+    parts = values.view(np.float64) if np.iscomplexobj(values) else values
+    peak = max(float(parts.max()), -float(parts.min())) if values.size else 0.0
+    scale = 2.0 if np.iscomplexobj(values) else 1.0
+    if not np.isfinite(peak) or not np.isfinite(scale * peak * peak):
         raise _core.NumericalError(
             f"{what} is not finite (largest magnitude {peak:.3e}): the inputs produce responses beyond "
             "floating point range; check the irregularity spectrum's level and units")
@@ -89,8 +92,10 @@ def pem(
                      np.ascontiguousarray(p.omega), np.ascontiguousarray(amplitudes),
                      _threads(threads), progress)
     wall = time.perf_counter() - t0
-    data = flat.reshape(len(p.outputs), len(p.time), len(p.frequency))
-    _check_finite(data, "the pseudo response")
+    _check_finite(flat, "the pseudo response")
+    # the core writes each frequency block's slice in place, [frequency][output][time]: a view
+    # in [output][time][frequency] order, no copy
+    data = flat.reshape(len(p.frequency), len(p.outputs), len(p.time)).transpose(1, 2, 0)
     return PemResult(plan=p, data=data, wall_time=wall)
 
 

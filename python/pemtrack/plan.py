@@ -120,8 +120,9 @@ class RunPlan:
         return flat
 
     def pem_bytes(self) -> int:
-        """Memory the PEM result needs, bytes (complex result + the real buffers it comes from)."""
-        return len(self.outputs) * len(self.time) * len(self.frequency) * 32
+        """Memory the PEM result needs, bytes: one complex value an output, time and frequency
+        (the core writes it in place; nothing else grows with the result)."""
+        return len(self.outputs) * len(self.time) * len(self.frequency) * 16
 
     def monte_carlo_bytes(self, n_samples: int, n_keep: int, block_columns: int) -> int:
         """Memory a Monte Carlo run holds, bytes: kept histories (twice, while assembled), each
