@@ -255,6 +255,34 @@ impl BandedLdlt<f64> {
         }
         upper_start.push(upper.len());
         let inv_diag = sqrt_d.iter().map(|s| 1.0 / s).collect();
+        // R(i, j), j < i, zero outside the profile
+        let r_at = |i: usize, j: usize| {
+            let run = &lower[lower_start[i]..lower_start[i + 1]];
+            j.checked_sub(first[i])
+                .and_then(|o| run.get(o))
+                .copied()
+                .unwrap_or(0.0)
+        };
+        let forward_pairs = RowPairs::build(n / 2, |k| {
+            let (a, b) = (2 * k, 2 * k + 1);
+            let far = (first[a]..a.saturating_sub(1)).map(|j| [r_at(a, j), r_at(b, j)]);
+            let newest = if a > 0 {
+                [r_at(a, a - 1), r_at(b, a - 1)]
+            } else {
+                [0.0; 2]
+            };
+            (far.collect(), newest, r_at(b, a))
+        });
+        let backward_pairs = RowPairs::build(n / 2, |k| {
+            let (a, b) = (n - 1 - 2 * k, n - 2 - 2 * k);
+            let far = (a + 2..=last[a].max(a + 1)).map(|j| [r_at(j, a), r_at(j, b)]);
+            let newest = if a + 1 < n {
+                [r_at(a + 1, a), r_at(a + 1, b)]
+            } else {
+                [0.0; 2]
+            };
+            (far.collect(), newest, r_at(a, b))
+        });
         Ok(BandedCholesky {
             n,
             first,
@@ -263,6 +291,8 @@ impl BandedLdlt<f64> {
             upper_start,
             upper,
             inv_diag,
+            forward_pairs,
+            backward_pairs,
         })
     }
 }
@@ -344,6 +374,82 @@ pub struct BandedCholesky {
     upper_start: Vec<usize>,
     upper: Vec<f64>,
     inv_diag: Vec<f64>,
+    forward_pairs: RowPairs,
+    backward_pairs: RowPairs,
+}
+
+/// Sweep rows in pairs, so that each solved row is loaded once for two rows.
+///
+/// Pair `k` solves a row `a` and then a row `b` that also depends on `a` through `link`:
+/// `far[start[k]..start[k + 1]]` holds `[coefficient in a, coefficient in b]` for the rows
+/// solved before the last one (zero where one row's profile does not reach), `newest` the same
+/// for the row solved last before the pair (subtracted last: the pair waits on it for one
+/// multiply-add), `link` the coefficient of `a` in `b`.
+///
+/// Forward (`R y = b`): pair `k` is rows `(2k, 2k + 1)`, far rows `first[2k] .. 2k − 1`,
+/// newest `2k − 1`. Backward (`Rᵀ x = y`): pair `k` is rows `(i, i − 1)` with `i = n − 1 − 2k`,
+/// far rows `i + 2 ..`, newest `i + 1`. Profiles are monotone, so in both directions row `b`'s
+/// reach lies within row `a`'s and the far rows are one contiguous run.
+#[derive(Clone, Debug, Default)]
+struct RowPairs {
+    start: Vec<usize>,
+    far: Vec<[f64; 2]>,
+    newest: Vec<[f64; 2]>,
+    link: Vec<f64>,
+}
+
+impl RowPairs {
+    /// `pair(k)` gives pair `k`'s far coefficients, newest coefficients and link.
+    fn build(n_pairs: usize, pair: impl Fn(usize) -> (Vec<[f64; 2]>, [f64; 2], f64)) -> Self {
+        let mut p = RowPairs::default();
+        for k in 0..n_pairs {
+            let (far, newest, link) = pair(k);
+            p.start.push(p.far.len());
+            p.far.extend(far);
+            p.newest.push(newest);
+            p.link.push(link);
+        }
+        p.start.push(p.far.len());
+        p
+    }
+
+    /// Solves pair `k` in place: `a ← (a − Σ c_a x_j) d_a`, then
+    /// `b ← (b − Σ c_b x_j − link · a) d_b`, over `far_rows` (matching `far`) and `newest`.
+    #[inline(always)]
+    fn solve<const NL: usize>(
+        &self,
+        k: usize,
+        rows: (&mut [Lane; NL], &mut [Lane; NL]),
+        far_rows: &[[Lane; NL]],
+        newest: Option<&[Lane; NL]>,
+        inv_diag: (f64, f64),
+    ) {
+        let (mut a, mut b) = (*rows.0, *rows.1);
+        let far = &self.far[self.start[k]..self.start[k + 1]];
+        let mut step = |c: &[f64; 2], xj: &[Lane; NL]| {
+            let (c0, c1) = (-c[0], -c[1]);
+            for g in 0..NL {
+                for q in 0..LANES {
+                    a[g][q] = c0.mul_add(xj[g][q], a[g][q]);
+                    b[g][q] = c1.mul_add(xj[g][q], b[g][q]);
+                }
+            }
+        };
+        for (c, xj) in far.iter().zip(far_rows) {
+            step(c, xj);
+        }
+        if let Some(xj) = newest {
+            step(&self.newest[k], xj);
+        }
+        let link = -self.link[k];
+        for g in 0..NL {
+            for q in 0..LANES {
+                a[g][q] *= inv_diag.0;
+                b[g][q] = link.mul_add(a[g][q], b[g][q]) * inv_diag.1;
+            }
+        }
+        (*rows.0, *rows.1) = (a, b);
+    }
 }
 
 impl BandedCholesky {
@@ -388,8 +494,11 @@ impl BandedCholesky {
     /// Every band entry feeds `2 · NL` independent accumulators, so the FMA latency is hidden and
     /// the loop runs at the load/FMA throughput.
     pub fn solve_rows<const NL: usize>(&self, x: &mut [[Lane; NL]]) {
-        for i in 0..self.n {
-            self.forward_row::<NL>(i, x);
+        for k in 0..self.n / 2 {
+            self.forward_pair::<NL>(k, x);
+        }
+        if self.n % 2 == 1 {
+            self.forward_row::<NL>(self.n - 1, x);
         }
         self.backward_rows::<NL>(x);
     }
@@ -405,14 +514,47 @@ impl BandedCholesky {
         scale_into(&mut rest[0], &acc, self.inv_diag[i]);
     }
 
-    /// The backward sweep `Rᵀ x = y`, in place (after all forward rows).
+    /// Forward rows `2k` and `2k + 1` as a pair (see [`RowPairs`]): rows `< 2k` of `x` must
+    /// hold `y` already. Lets a caller that produces `b` row by row sweep as it goes.
+    #[inline(always)]
+    pub fn forward_pair<const NL: usize>(&self, k: usize, x: &mut [[Lane; NL]]) {
+        let (a, b) = (2 * k, 2 * k + 1);
+        let (done, rest) = x.split_at_mut(a);
+        let (ra, rb) = rest.split_at_mut(1);
+        let end = a.saturating_sub(1);
+        let far = &done[self.first[a].min(end)..end];
+        self.forward_pairs.solve::<NL>(
+            k,
+            (&mut ra[0], &mut rb[0]),
+            far,
+            done.last(),
+            (self.inv_diag[a], self.inv_diag[b]),
+        );
+    }
+
+    /// The backward sweep `Rᵀ x = y`, in place (after all forward rows), two rows at a time
+    /// (see [`RowPairs`]); with `n` odd, row 0 comes last on its own.
     pub fn backward_rows<const NL: usize>(&self, x: &mut [[Lane; NL]]) {
-        for i in (0..self.n).rev() {
-            let u = &self.upper[self.upper_start[i]..self.upper_start[i + 1]];
-            let (head, tail) = x.split_at_mut(i + 1);
-            let mut acc: [Lane; NL] = std::array::from_fn(|g| head[i][g]);
+        let n = self.n;
+        for k in 0..n / 2 {
+            let (a, b) = (n - 1 - 2 * k, n - 2 - 2 * k);
+            let (head, tail) = x.split_at_mut(a + 1);
+            let (hb, ha) = head.split_at_mut(a);
+            let far = tail.get(1..).unwrap_or(&[]);
+            self.backward_pairs.solve::<NL>(
+                k,
+                (&mut ha[0], &mut hb[b]),
+                far,
+                tail.first(),
+                (self.inv_diag[a], self.inv_diag[b]),
+            );
+        }
+        if n % 2 == 1 {
+            let u = &self.upper[self.upper_start[0]..self.upper_start[1]];
+            let (head, tail) = x.split_at_mut(1);
+            let mut acc: [Lane; NL] = head[0];
             subtract_rows::<NL>(&mut acc, u, &tail[..u.len()], Newest::First);
-            scale_into(&mut head[i], &acc, self.inv_diag[i]);
+            scale_into(&mut head[0], &acc, self.inv_diag[0]);
         }
     }
 
@@ -473,10 +615,34 @@ mod tests {
         (0..n).map(|i| x[(i, 0)]).collect()
     }
 
+    /// Block diagonal with blocks of 1 to 5 rows: the profile has rows with no entries left of
+    /// the diagonal, pairs that straddle two blocks, and an odd or even row count.
+    fn spd_blocks(n: usize, seed: u64) -> SymBanded<f64> {
+        let full = spd(n, 4, seed);
+        let mut a = SymBanded::zeros(n, 4);
+        let sizes = [1, 3, 2, 5, 1, 1, 4, 2];
+        let mut block_start = vec![0; n];
+        let (mut s0, mut b) = (0, 0);
+        while s0 < n {
+            let e = (s0 + sizes[b % sizes.len()]).min(n);
+            block_start[s0..e].iter_mut().for_each(|v| *v = s0);
+            (s0, b) = (e, b + 1);
+        }
+        for (i, j, v) in full.lower_entries() {
+            if j >= block_start[i] {
+                a.add(i, j, v).unwrap();
+            }
+        }
+        a
+    }
+
     #[test]
     fn ldlt_and_lane_solve_match_faer_dense() {
-        for &(n, kd) in &[(1, 0), (5, 1), (40, 3), (97, 11), (30, 29)] {
-            let a = spd(n, kd, 7 + n as u64);
+        let cases = [(1, 0), (5, 1), (40, 3), (97, 11), (30, 29)]
+            .into_iter()
+            .map(|(n, kd)| (n, kd, spd(n, kd, 7 + n as u64)))
+            .chain([24, 31].map(|n| (n, 4, spd_blocks(n, 5))));
+        for (n, kd, a) in cases {
             let ldlt = a.factor_ldlt("A").unwrap();
             let chol = ldlt.to_cholesky("A").unwrap();
             for nl in [1, 2, 3, 5] {

@@ -245,9 +245,9 @@ impl History {
 
     /// With `advance`: moves `(u, w)` to the new displacements held in `b` and replaces `b`
     /// by the next step's history; without: just forms `b` from the current `(u, w)`. Each row
-    /// of `b` goes through the forward sweep of `factor` as soon as it is formed (rows below it
-    /// are done by then), so `b` leaves holding `R⁻¹ b` and the solve only has its backward
-    /// sweep left.
+    /// of `b` goes through the forward sweep of `factor` as soon as it and its pair partner are
+    /// formed (rows below them are done by then), so `b` leaves holding `R⁻¹ b` and the solve
+    /// only has its backward sweep left.
     fn pass<const NL: usize>(
         &self,
         nm: &Newmark,
@@ -270,8 +270,14 @@ impl History {
             if i >= self.reach {
                 let r = i - self.reach;
                 b[r] = self.row::<NL>(r, u, w);
-                factor.forward_row::<NL>(r, b);
+                // rows go through the forward sweep in pairs (2k, 2k + 1)
+                if r % 2 == 1 {
+                    factor.forward_pair::<NL>(r / 2, b);
+                }
             }
+        }
+        if n % 2 == 1 {
+            factor.forward_row::<NL>(n - 1, b);
         }
     }
 }
