@@ -243,15 +243,17 @@ impl History {
         }
     }
 
-    /// With `advance`: moves `(u, w)` to the new displacements held in `b` and replaces `b`
-    /// by the next step's history; without: just forms `b` from the current `(u, w)`. Each row
+    /// With `step`: moves `(u, w)` to the new displacements — `b` (the uncoupled solve `x⁰`)
+    /// plus the contact correction — and replaces `b` by the next step's history; without:
+    /// just forms `b` from the current `(u, w)`. Each row
     /// of `b` goes through the forward sweep of `factor` as soon as it and its pair partner are
     /// formed (rows below them are done by then), so `b` leaves holding `R⁻¹ b` and the solve
     /// only has its backward sweep left.
+    #[allow(clippy::too_many_arguments)]
     fn pass<const NL: usize>(
         &self,
         nm: &Newmark,
-        advance: bool,
+        step: Option<&ContactCorrection>,
         u: &mut [Row<NL>],
         w: &mut [Row<NL>],
         b: &mut [Row<NL>],
@@ -259,8 +261,10 @@ impl History {
     ) {
         let n = u.len();
         for i in 0..n + self.reach {
-            if advance && i < n {
-                let (ui, wi, xn) = (&mut u[i], &mut w[i], &b[i]);
+            if let (Some(cc), true) = (step, i < n) {
+                let mut xn = b[i];
+                cc.add::<NL>(i, &mut xn);
+                let (ui, wi) = (&mut u[i], &mut w[i]);
                 for g in 0..NL {
                     for q in 0..LANES {
                         (ui[g][q], wi[g][q]) = nm.advance_history(xn[g][q], ui[g][q], wi[g][q]);
@@ -278,6 +282,33 @@ impl History {
         }
         if n % 2 == 1 {
             factor.forward_row::<NL>(n - 1, b);
+        }
+    }
+}
+
+/// The contact part of the new track displacements, `Σ_j Y_j λ_j`, added row by row where the
+/// history pass reads them (no pass of its own over the rows).
+struct ContactCorrection<'a> {
+    /// `Y_j = A_t⁻¹ N_j` (zero outside `range[j]`)
+    y: &'a [Vec<f64>; N_WHEELS],
+    range: [(usize, usize); N_WHEELS],
+    /// `λ_j`, `[j * nl + l]`
+    lam: &'a [Lane],
+}
+
+impl ContactCorrection<'_> {
+    #[inline(always)]
+    fn add<const NL: usize>(&self, i: usize, row: &mut Row<NL>) {
+        for j in 0..N_WHEELS {
+            let (lo, hi) = self.range[j];
+            if (lo..hi).contains(&i) {
+                let (yi, lj) = (self.y[j][i], &self.lam[j * NL..(j + 1) * NL]);
+                for g in 0..NL {
+                    for q in 0..LANES {
+                        row[g][q] = yi.mul_add(lj[g][q], row[g][q]);
+                    }
+                }
+            }
         }
     }
 }
@@ -313,15 +344,16 @@ impl TrackObservation {
         }
     }
 
-    /// Before a history pass: the new displacements (the solve's result `xn`) and the old `u`
-    /// (kept in the acceleration slots until [`Self::finish`]).
-    fn capture(&mut self, xn: &[Lane], u: &[Lane]) {
-        let (nd, nl) = (self.dofs.len(), self.nl);
+    /// Before a history pass: the new displacements (the uncoupled solve `x0` plus the contact
+    /// correction) and the old `u` (kept in the acceleration slots until [`Self::finish`]).
+    fn capture<const NL: usize>(&mut self, x0: &[Row<NL>], cc: &ContactCorrection, u: &[Row<NL>]) {
+        let nd = self.dofs.len();
+        let slots = rows_mut::<NL>(&mut self.values);
         for (s, &d) in self.dofs.iter().enumerate() {
-            for l in 0..nl {
-                self.values[s * nl + l] = xn[d * nl + l];
-                self.values[(2 * nd + s) * nl + l] = u[d * nl + l];
-            }
+            let mut x = x0[d];
+            cc.add::<NL>(d, &mut x);
+            slots[s] = x;
+            slots[2 * nd + s] = u[d];
         }
     }
 
@@ -456,17 +488,6 @@ pub trait Recorder {
     fn record(&mut self, k: usize, values: &[Lane]);
     /// Contact forces at step `n`: `lambda[j * nl + l]`.
     fn contact_forces(&mut self, _n: usize, _lambda: &[Lane]) {}
-}
-
-/// `row += c · x` for one track row. Not inlined: inlined into a loop over rows, LLVM
-/// vectorises across the rows with gathers and scatters (several times slower).
-#[inline(never)]
-fn add_scaled_row<const NL: usize>(row: &mut Row<NL>, c: f64, x: &Row<NL>) {
-    for g in 0..NL {
-        for q in 0..LANES {
-            row[g][q] = c.mul_add(x[g][q], row[g][q]);
-        }
-    }
 }
 
 #[inline(always)]
@@ -775,7 +796,7 @@ impl<'s> Stepper<'s> {
     /// The fused track pass (see [`History`]) on a block's history `(u, w)`.
     fn track_pass<const NL: usize>(
         &self,
-        advance: bool,
+        step: Option<&ContactCorrection>,
         u: &mut [Lane],
         w: &mut [Lane],
         rhs: &mut [Lane],
@@ -783,7 +804,7 @@ impl<'s> Stepper<'s> {
         if let Some(factor) = &self.track_factor {
             self.history.pass::<NL>(
                 &self.newmark,
-                advance,
+                step,
                 rows_mut(u),
                 rows_mut(w),
                 rows_mut(rhs),
@@ -863,7 +884,7 @@ impl<'s> Stepper<'s> {
         }
         drop(at);
         // history of the first step; later ones come out of the fused update
-        self.track_pass::<NL>(false, &mut u, &mut w, &mut rhs_t);
+        self.track_pass::<NL>(None, &mut u, &mut w, &mut rhs_t);
 
         for n in 1..=self.sys.run.n_steps {
             let (contacts, sinv) = self.contact_step(n, &mut y, &mut range)?;
@@ -946,23 +967,21 @@ impl<'s> Stepper<'s> {
                     xv0[i * nl + l] = acc;
                 }
             }
-            if contacts.is_some() {
-                // x_t = x_t⁰ + Σ_j Y_j λ_j, row by row with the block width known at compile time
-                let (rows, lam_rows) = (rows_mut::<NL>(&mut rhs_t), rows_mut::<NL>(&mut lam));
-                for j in 0..N_WHEELS {
-                    let (lo, hi) = range[j];
-                    let lj = &lam_rows[j];
-                    for (row, &yi) in rows[lo..hi].iter_mut().zip(&y[j][lo..hi]) {
-                        add_scaled_row::<NL>(row, yi, lj);
-                    }
-                }
-            }
-
+            // x_t = x_t⁰ + Σ_j Y_j λ_j, added as the pass reads each row
+            let correction = ContactCorrection {
+                y: &y,
+                range: if contacts.is_some() {
+                    range
+                } else {
+                    [(0, 0); N_WHEELS]
+                },
+                lam: &lam,
+            };
             let record = n % every == 0;
             if record {
-                observed.capture(&rhs_t, &u);
+                observed.capture::<NL>(rows_mut(&mut rhs_t), &correction, rows_mut(&mut u));
             }
-            self.track_pass::<NL>(true, &mut u, &mut w, &mut rhs_t);
+            self.track_pass::<NL>(Some(&correction), &mut u, &mut w, &mut rhs_t);
             nm.advance(&mut st.xv, &mut st.vv, &mut st.av, &xv0);
 
             rec.contact_forces(n, &lam);
