@@ -10,12 +10,38 @@ use num_complex::Complex64 as C64;
 /// `α_k cos(ω_k (t − t_j))`, column `2i + 1` gets `α_k sin(ω_k (t − t_j))` (times the ramp),
 /// so that the pseudo response is `ũ = u_cos + i u_sin`. Unused columns stay zero.
 pub struct PseudoExcitation<'a> {
-    pub omegas: &'a [f64],
-    pub amplitudes: &'a [f64],
-    pub lags: [f64; N_WHEELS],
-    pub dt: f64,
-    pub start: Start,
-    pub nl: usize,
+    omegas: &'a [f64],
+    amplitudes: &'a [f64],
+    /// `e^{−iω_k t_j}`, `[k][j]`: a step needs one `e^{iω_k t}` per frequency
+    lag_phasors: Vec<[C64; N_WHEELS]>,
+    dt: f64,
+    start: Start,
+    nl: usize,
+}
+
+impl<'a> PseudoExcitation<'a> {
+    /// Wheel `j` lags the leading wheel by `lags[j]` seconds.
+    pub fn new(
+        omegas: &'a [f64],
+        amplitudes: &'a [f64],
+        lags: [f64; N_WHEELS],
+        dt: f64,
+        start: Start,
+        nl: usize,
+    ) -> Self {
+        let lag_phasors = omegas
+            .iter()
+            .map(|&w| lags.map(|t| C64::from_polar(1.0, -w * t)))
+            .collect();
+        PseudoExcitation {
+            omegas,
+            amplitudes,
+            lag_phasors,
+            dt,
+            start,
+            nl,
+        }
+    }
 }
 
 impl BlockInput for PseudoExcitation<'_> {
@@ -26,11 +52,12 @@ impl BlockInput for PseudoExcitation<'_> {
             *v = [0.0; LANES];
         }
         for (i, (&w, &a)) in self.omegas.iter().zip(self.amplitudes).enumerate() {
+            let now = C64::from_polar(ramp * a, w * t);
             for j in 0..N_WHEELS {
-                let (s, c) = (w * (t - self.lags[j])).sin_cos();
+                let z = now * self.lag_phasors[i][j];
                 let (cc, cs) = (2 * i, 2 * i + 1);
-                r[j * self.nl + cc / LANES][cc % LANES] = ramp * a * c;
-                r[j * self.nl + cs / LANES][cs % LANES] = ramp * a * s;
+                r[j * self.nl + cc / LANES][cc % LANES] = z.re;
+                r[j * self.nl + cs / LANES][cs % LANES] = z.im;
             }
         }
     }

@@ -113,14 +113,8 @@ pub fn run_pem(
                 }
                 _ => BlockState::zeros(stepper.n_track(), nl),
             };
-            let mut input = PseudoExcitation {
-                omegas: w,
-                amplitudes: a,
-                lags: sys.wheel_lags(),
-                dt: sys.run.dt,
-                start: sys.run.start,
-                nl,
-            };
+            let mut input =
+                PseudoExcitation::new(w, a, sys.wheel_lags(), sys.run.dt, sys.run.start, nl);
             let mut rec = BlockRecorder {
                 n_out,
                 n_times,
