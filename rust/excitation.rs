@@ -1,7 +1,7 @@
 //! Irregularity inputs of the march: PEM pseudo excitations and Monte Carlo samples.
 
 use crate::newmark::BlockInput;
-use crate::scalar::{Lane, LANES};
+use crate::scalar::{Lane, LaneVec, LANES};
 use crate::system::{CoupledSystem, Start};
 use crate::vehicle::N_WHEELS;
 use num_complex::Complex64 as C64;
@@ -84,18 +84,30 @@ pub fn random_phase(seed: u64, sample: u64, k: u64) -> f64 {
 ///
 /// `Ω_k x_j(t) = Ω_k x_j(0) + ω_k t`, so each step needs `e^{iω_k t}` once per frequency and a
 /// complex product per wheel; the phases are lanes of `cos φ`, `sin φ` per frequency.
+/// `e^{iω_k t}` advances by one rotation `e^{iω_k Δt}` a step and is evaluated afresh every
+/// [`REANCHOR`] steps, which bounds the rounding drift to a few ulps.
 pub struct SampledIrregularity<'a> {
     pub omegas: &'a [f64],
     pub amplitudes: &'a [f64],
     /// `e^{iΩ_k x_j(0)}`, `[k][j]`
     pub start_phasors: Vec<[C64; N_WHEELS]>,
     /// `[k * nl + l]`
-    pub cos_phi: Vec<Lane>,
-    pub sin_phi: Vec<Lane>,
+    pub cos_phi: LaneVec,
+    pub sin_phi: LaneVec,
     pub dt: f64,
     pub start: Start,
     pub nl: usize,
+    /// `e^{iω_k Δt}` and `e^{iω_k t}` at step `step`
+    rotation: Vec<C64>,
+    now: Vec<C64>,
+    step: Option<usize>,
+    /// `a_k e^{iΩ_k x_j(t)}` of the current step, `[j][k]` as real and imaginary parts
+    z_re: Vec<f64>,
+    z_im: Vec<f64>,
 }
+
+/// Steps between exact evaluations of `e^{iω_k t}` in [`SampledIrregularity`].
+const REANCHOR: usize = 64;
 
 impl<'a> SampledIrregularity<'a> {
     /// Samples `first .. first + count` of the ensemble `seed` (further lanes stay zero).
@@ -114,7 +126,7 @@ impl<'a> SampledIrregularity<'a> {
             .iter()
             .map(|w| std::array::from_fn(|j| C64::from_polar(1.0, w / v * x0[j])))
             .collect();
-        let mut cos_phi = vec![[0.0; LANES]; omegas.len() * nl];
+        let mut cos_phi = LaneVec::zeros(omegas.len() * nl);
         let mut sin_phi = cos_phi.clone();
         for k in 0..omegas.len() {
             for c in 0..count {
@@ -123,15 +135,54 @@ impl<'a> SampledIrregularity<'a> {
                 sin_phi[k * nl + c / LANES][c % LANES] = s;
             }
         }
+        let dt = sys.run.dt;
         SampledIrregularity {
             omegas,
             amplitudes,
             start_phasors,
             cos_phi,
             sin_phi,
-            dt: sys.run.dt,
+            dt,
             start: sys.run.start,
             nl,
+            rotation: omegas
+                .iter()
+                .map(|w| C64::from_polar(1.0, w * dt))
+                .collect(),
+            now: vec![C64::new(1.0, 0.0); omegas.len()],
+            step: None,
+            z_re: vec![0.0; N_WHEELS * omegas.len()],
+            z_im: vec![0.0; N_WHEELS * omegas.len()],
+        }
+    }
+
+    /// `r_j = Σ_k Re(z_jk) cos φ_k − Im(z_jk) sin φ_k` for rows of `NL` lanes, the cos and sin
+    /// sums in separate accumulators held in registers.
+    fn combine<const NL: usize>(&self, r: &mut [Lane]) {
+        let nk = self.omegas.len();
+        let (cp, sp) = (
+            self.cos_phi.as_chunks::<NL>().0,
+            self.sin_phi.as_chunks::<NL>().0,
+        );
+        for (j, out) in r.as_chunks_mut::<NL>().0.iter_mut().enumerate() {
+            let (mut ac, mut as_) = ([[0.0; LANES]; NL], [[0.0; LANES]; NL]);
+            let (zr, zi) = (
+                &self.z_re[j * nk..(j + 1) * nk],
+                &self.z_im[j * nk..(j + 1) * nk],
+            );
+            for (((&a, &b), c), s) in zr.iter().zip(zi).zip(cp).zip(sp) {
+                for g in 0..NL {
+                    for q in 0..LANES {
+                        ac[g][q] = a.mul_add(c[g][q], ac[g][q]);
+                        as_[g][q] = b.mul_add(s[g][q], as_[g][q]);
+                    }
+                }
+            }
+            for g in 0..NL {
+                for q in 0..LANES {
+                    out[g][q] = ac[g][q] - as_[g][q];
+                }
+            }
         }
     }
 }
@@ -140,23 +191,31 @@ impl BlockInput for SampledIrregularity<'_> {
     fn irregularity(&mut self, n: usize, r: &mut [Lane]) {
         let t = n as f64 * self.dt;
         let ramp = self.start.ramp(t);
-        let nl = self.nl;
-        for v in r.iter_mut() {
-            *v = [0.0; LANES];
+        let sequential = self.step.is_some_and(|s| s + 1 == n) && n % REANCHOR != 0;
+        for (k, now) in self.now.iter_mut().enumerate() {
+            *now = if sequential {
+                *now * self.rotation[k]
+            } else {
+                C64::from_polar(1.0, self.omegas[k] * t)
+            };
         }
-        for (k, (&w, &a)) in self.omegas.iter().zip(self.amplitudes).enumerate() {
-            let rot = C64::from_polar(ramp * a, w * t);
+        self.step = Some(n);
+        let nk = self.omegas.len();
+        for (k, (&now, &a)) in self.now.iter().zip(self.amplitudes).enumerate() {
+            let rot = now * (ramp * a);
             for j in 0..N_WHEELS {
                 // a cos(θ + φ) = Re(z) cos φ − Im(z) sin φ with z = a e^{iθ}
                 let z = rot * self.start_phasors[k][j];
-                for l in 0..nl {
-                    let (cp, sp) = (&self.cos_phi[k * nl + l], &self.sin_phi[k * nl + l]);
-                    let out = &mut r[j * nl + l];
-                    for q in 0..LANES {
-                        out[q] += z.re * cp[q] - z.im * sp[q];
-                    }
-                }
+                self.z_re[j * nk + k] = z.re;
+                self.z_im[j * nk + k] = z.im;
             }
+        }
+        match self.nl {
+            1 => self.combine::<1>(r),
+            2 => self.combine::<2>(r),
+            4 => self.combine::<4>(r),
+            // the march admits no other width
+            _ => self.combine::<8>(r),
         }
     }
 }
