@@ -191,7 +191,7 @@ impl BlockInput for SampledIrregularity<'_> {
     fn irregularity(&mut self, n: usize, r: &mut [Lane]) {
         let t = n as f64 * self.dt;
         let ramp = self.start.ramp(t);
-        let sequential = self.step.is_some_and(|s| s + 1 == n) && n % REANCHOR != 0;
+        let sequential = self.step.is_some_and(|s| s + 1 == n) && !n.is_multiple_of(REANCHOR);
         for (k, now) in self.now.iter_mut().enumerate() {
             *now = if sequential {
                 *now * self.rotation[k]
