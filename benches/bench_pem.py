@@ -3,8 +3,9 @@
 Prints one table with, per run: wall time, time per DOF·step·column, GFLOP/s (from the core's
 flop count of a step), peak RSS (each run in its own process), and the thread speed-up against
 one thread in the same session; then the measured cost exponents in frequencies, track DOFs and
-time steps, and the paper's Table 1 for reference. Timings are ratios within one run: machines
-are shared and noisy.
+time steps (one thread), and the paper's Table 1 for reference. Every run is repeated
+(``--repeat``, interleaved with the others) and its fastest repetition reported, with the spread
+(slowest / fastest): machines are shared and noisy, and other load only ever adds time.
 """
 
 from __future__ import annotations
@@ -63,10 +64,23 @@ def child(spec: dict) -> dict:
     }
 
 
-def run(spec: dict) -> dict:
+def run_once(spec: dict) -> dict:
     out = subprocess.run([sys.executable, __file__, "--child", json.dumps(spec)], check=True,
                          capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def run_all(specs: list[dict], repeat: int) -> list[dict]:
+    """Each spec `repeat` times, interleaved; the fastest repetition, with ``spread`` = slowest / fastest."""
+    reps: list[list[dict]] = [[] for _ in specs]
+    for _ in range(repeat):
+        for i, spec in enumerate(specs):
+            reps[i].append(run_once(spec))
+    best = []
+    for rs in reps:
+        fastest = min(rs, key=lambda r: r["wall"])
+        best.append({**fastest, "spread": max(r["wall"] for r in rs) / fastest["wall"]})
+    return best
 
 
 def main() -> None:
@@ -74,6 +88,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="40 frequencies instead of 200")
     ap.add_argument("--mc", action="store_true", help="also Monte Carlo with 500 samples")
     ap.add_argument("--threads", type=int, nargs="*", default=None, help="thread counts (default 1 and all)")
+    ap.add_argument("--repeat", type=int, default=3, help="repetitions of each run (the fastest is reported)")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -82,28 +97,29 @@ def main() -> None:
     n_freq = 40 if args.quick else 200
     threads = args.threads or sorted({1, os.cpu_count() or 1})
     base = {"kind": "pem", "n_freq": n_freq, "n_slabs": 20, "dt": 2.5e-4}
-    rows = [run({**base, "threads": t}) for t in threads]
+    specs = [{**base, "threads": t} for t in threads]
     if args.mc:
-        rows += [run({"kind": "mc", "n_samples": 500, "n_freq": n_freq, "n_slabs": 20, "dt": 2.5e-4, "threads": t})
-                 for t in threads]
-    print(f"{'run':<28} {'threads':>7} {'wall s':>8} {'ns/DOF·step·col':>16} {'GFLOP/s':>8} {'RSS MB':>7} "
-          f"{'speed-up':>8}")
+        specs += [{"kind": "mc", "n_samples": 500, "n_freq": n_freq, "n_slabs": 20, "dt": 2.5e-4, "threads": t}
+                  for t in threads]
+    # cost exponents: d log(wall) / d log(size), one size doubled at a time, one thread
+    small = {"kind": "pem", "n_freq": 32, "n_slabs": 20, "dt": 2.5e-4, "threads": 1}
+    doubled = [("frequencies", {**small, "n_freq": 64}, "columns"),
+               ("track DOFs", {**small, "n_slabs": 40}, "dofs"),
+               ("time steps", {**small, "dt": 1.25e-4}, "steps")]
+    results = run_all(specs + [small] + [d[1] for d in doubled], args.repeat)
+    rows, ref, grown = results[:len(specs)], results[len(specs)], results[len(specs) + 1:]
+    print(f"best of {args.repeat} runs each, interleaved\n")
+    print(f"{'run':<28} {'threads':>7} {'wall s':>8} {'spread':>7} {'ns/DOF·step·col':>16} {'GFLOP/s':>8} "
+          f"{'RSS MB':>7} {'speed-up':>8}")
     for r in rows:
         one = next(x for x in rows if x["kind"] == r["kind"] and x["threads"] == threads[0])
         label = (f"PEM {r['n_freq']} freq" if r["kind"] == "pem" else f"MC {r['n_samples']} samples") + \
             f", {r['dofs']} DOF"
-        print(f"{label:<28} {r['threads']:>7} {r['wall']:8.2f} {r['ns_per_dof_step_col']:16.3f} {r['gflops']:8.1f} "
-              f"{r['rss_mb']:7.0f} {one['wall'] / r['wall']:8.2f}")
+        print(f"{label:<28} {r['threads']:>7} {r['wall']:8.2f} {r['spread']:7.2f} {r['ns_per_dof_step_col']:16.3f} "
+              f"{r['gflops']:8.1f} {r['rss_mb']:7.0f} {one['wall'] / r['wall']:8.2f}")
 
-    # cost exponents: d log(wall) / d log(size), one size doubled at a time, all threads
-    t = threads[-1]
-    small = {"kind": "pem", "n_freq": 32, "n_slabs": 20, "dt": 2.5e-4, "threads": t}
-    ref = run(small)
-    print("\ncost exponents (wall ∝ size^p, from doubling each size; 1 means linear):")
-    for name, spec, key in (("frequencies", {**small, "n_freq": 64}, "columns"),
-                            ("track DOFs", {**small, "n_slabs": 40}, "dofs"),
-                            ("time steps", {**small, "dt": 1.25e-4}, "steps")):
-        r = run(spec)
+    print("\ncost exponents (wall ∝ size^p, from doubling each size, 1 thread; 1 means linear):")
+    for (name, _, key), r in zip(doubled, grown, strict=True):
         p = np.log(r["wall"] / ref["wall"]) / np.log(r[key] / ref[key])
         print(f"  {name:<12} p = {p:.2f}  ({ref[key]} -> {r[key]}: {ref['wall']:.2f} s -> {r['wall']:.2f} s)")
     print("\npaper's Table 1 (40 frequency points, 2.67 GHz processors):")

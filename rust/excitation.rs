@@ -213,9 +213,8 @@ impl BlockInput for SampledIrregularity<'_> {
         match self.nl {
             1 => self.combine::<1>(r),
             2 => self.combine::<2>(r),
-            4 => self.combine::<4>(r),
             // the march admits no other width
-            _ => self.combine::<8>(r),
+            _ => self.combine::<4>(r),
         }
     }
 }

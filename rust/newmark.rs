@@ -829,7 +829,6 @@ impl<'s> Stepper<'s> {
             1 => self.march_nl::<1>(st, rest, input, rec, progress),
             2 => self.march_nl::<2>(st, rest, input, rec, progress),
             4 => self.march_nl::<4>(st, rest, input, rec, progress),
-            8 => self.march_nl::<8>(st, rest, input, rec, progress),
             nl => Err(CoreError::Internal(format!(
                 "unsupported block width {nl} lanes"
             ))),

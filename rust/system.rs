@@ -101,15 +101,15 @@ impl CoupledSystem {
             ));
         }
         let lanes = crate::scalar::LANES;
-        // the march has compiled kernels for 1, 2, 4 and 8 lanes a row
-        if ![1, 2, 4, 8].map(|k| k * lanes).contains(&run.block_columns) {
+        // the march has compiled kernels for 1, 2 and 4 lanes a row (8 lanes overflow the
+        // registers of the paired sweeps: measured 6x slower a column)
+        if ![1, 2, 4].map(|k| k * lanes).contains(&run.block_columns) {
             return Err(CoreError::invalid(
                 "block_columns",
                 format!(
-                    "must be {lanes}, {}, {} or {}, got {}",
+                    "must be {lanes}, {} or {}, got {}",
                     2 * lanes,
                     4 * lanes,
-                    8 * lanes,
                     run.block_columns
                 ),
             ));
