@@ -179,7 +179,52 @@ impl Csr {
 struct History {
     m: Csr,
     c: Csr,
+    m_pairs: PairCsr,
+    c_pairs: PairCsr,
     reach: usize,
+}
+
+/// Rows `(2k, 2k + 1)` of a sparse matrix on the union of their patterns, `[a_2k,j, a_2k+1,j]`
+/// (zero where one row has no entry): a pair of rows loads each source row once. Track DOFs
+/// come in node pairs `(w, θ)`, whose rows couple the same neighbours.
+#[derive(Clone, Debug, Default)]
+struct PairCsr {
+    start: Vec<usize>,
+    col: Vec<u32>,
+    val: Vec<[f64; 2]>,
+}
+
+impl PairCsr {
+    fn new(m: &Csr) -> Self {
+        let n = m.start.len() - 1;
+        let mut p = PairCsr {
+            start: vec![0],
+            ..Default::default()
+        };
+        for k in 0..n / 2 {
+            let mut merged: Vec<(u32, [f64; 2])> = Vec::new();
+            for (half, r) in [2 * k, 2 * k + 1].into_iter().enumerate() {
+                for e in m.start[r]..m.start[r + 1] {
+                    let j = m.col[e];
+                    match merged.iter_mut().find(|(c, _)| *c == j) {
+                        Some((_, v)) => v[half] = m.val[e],
+                        None => {
+                            let mut v = [0.0; 2];
+                            v[half] = m.val[e];
+                            merged.push((j, v));
+                        }
+                    }
+                }
+            }
+            merged.sort_by_key(|e| e.0);
+            for (j, v) in merged {
+                p.col.push(j);
+                p.val.push(v);
+            }
+            p.start.push(p.col.len());
+        }
+        p
+    }
 }
 
 /// `[Lane; NL]`: one track row of a block.
@@ -189,7 +234,39 @@ impl History {
     fn new(mass: &crate::banded::SymBanded<f64>, damping: &crate::banded::SymBanded<f64>) -> Self {
         let (m, c) = (Csr::from_band(mass), Csr::from_band(damping));
         let reach = m.reach().max(c.reach());
-        History { m, c, reach }
+        let (m_pairs, c_pairs) = (PairCsr::new(&m), PairCsr::new(&c));
+        History {
+            m,
+            c,
+            m_pairs,
+            c_pairs,
+            reach,
+        }
+    }
+
+    /// Rows `2k` and `2k + 1` of `M u + C w` (see [`PairCsr`]).
+    #[inline(always)]
+    fn row_pair<const NL: usize>(
+        &self,
+        k: usize,
+        u: &[Row<NL>],
+        w: &[Row<NL>],
+    ) -> (Row<NL>, Row<NL>) {
+        let mut a = [[0.0; LANES]; NL];
+        let mut b = [[0.0; LANES]; NL];
+        for (mat, src) in [(&self.m_pairs, u), (&self.c_pairs, w)] {
+            let range = mat.start[k]..mat.start[k + 1];
+            for (&j, v) in mat.col[range.clone()].iter().zip(&mat.val[range]) {
+                let s = &src[j as usize];
+                for g in 0..NL {
+                    for q in 0..LANES {
+                        a[g][q] = v[0].mul_add(s[g][q], a[g][q]);
+                        b[g][q] = v[1].mul_add(s[g][q], b[g][q]);
+                    }
+                }
+            }
+        }
+        (a, b)
     }
 
     /// `b_r = (M u + C w)_r`, in two partial sums (even and odd entries of each row) so that
@@ -273,10 +350,12 @@ impl History {
             }
             if i >= self.reach {
                 let r = i - self.reach;
-                b[r] = self.row::<NL>(r, u, w);
-                // rows go through the forward sweep in pairs (2k, 2k + 1)
+                // rows are formed and go through the forward sweep in pairs (2k, 2k + 1)
                 if r % 2 == 1 {
+                    (b[r - 1], b[r]) = self.row_pair::<NL>(r / 2, u, w);
                     factor.forward_pair::<NL>(r / 2, b);
+                } else if r == n - 1 {
+                    b[r] = self.row::<NL>(r, u, w);
                 }
             }
         }
