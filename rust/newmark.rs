@@ -1201,6 +1201,39 @@ mod tests {
         err
     }
 
+    /// The history form `(u, w)` the track marches is the same recursion as `(x, v, a)`: an
+    /// SDOF marched both ways agrees to round-off in displacement, velocity and acceleration.
+    #[test]
+    fn history_form_is_the_newmark_recursion() {
+        let (m, c, k, dt) = (2.0, 3.0, 8000.0, 1e-3);
+        let nm = Newmark::new(dt);
+        let a_eff = nm.effective(m, c, k);
+        let [p, q, mm] = nm.history(m, c);
+        let force = |s: usize| (40.0 * s as f64 * dt).sin() * k;
+        let (mut x, mut v, mut a) = ([[0.0; LANES]], [[0.0; LANES]], [[force(0) / m; LANES]]);
+        let (mut u, mut w) = nm.history_of_state(0.0, 0.0, a[0][0]);
+        let mut worst: [f64; 3] = [0.0; 3];
+        for s in 1..=2000 {
+            let xn = (force(s) + p * x[0][0] + q * v[0][0] + mm * a[0][0]) / a_eff;
+            nm.advance(&mut x, &mut v, &mut a, &[[xn; LANES]]);
+            // the same step in history form: b = m u + c w
+            let xh = (force(s) + m * u + c * w) / a_eff;
+            let u_old = u;
+            (u, w) = nm.advance_history(xh, u, w);
+            let (vh, ah) = nm.rates_of_history(xh, u_old, w);
+            for (e, (h, r)) in worst
+                .iter_mut()
+                .zip([(xh, x[0][0]), (vh, v[0][0]), (ah, a[0][0])])
+            {
+                *e = e.max((h - r).abs());
+            }
+        }
+        let scale = [1.0, 40.0, 1600.0]; // |x| ≈ 1, |v| ≈ Ω|x|, |a| ≈ Ω²|x|
+        for (e, s) in worst.iter().zip(scale) {
+            assert!(*e < 1e-9 * s, "history form differs by {e} (scale {s})");
+        }
+    }
+
     #[test]
     fn sdof_pseudo_harmonic_from_rest_matches_closed_form_transient_included() {
         // forcing period 0.157 s, natural period 0.099 s, ζ ≈ 0.012: the transient lasts the run
