@@ -11,7 +11,7 @@ use pemtrack::outputs::{OutputRequest, Quantity};
 use pemtrack::paper;
 use pemtrack::pem::run_pem;
 use pemtrack::progress::Progress;
-use pemtrack::scalar::{Lane, LANES};
+use pemtrack::scalar::{Lane, LaneVec, LANES};
 use pemtrack::system::CoupledSystem;
 use pemtrack::track::Layer;
 use std::hint::black_box;
@@ -65,9 +65,11 @@ fn bench(c: &mut Criterion) {
     });
     let chol = a.factor_ldlt("A").unwrap().to_cholesky("A").unwrap();
     // a fresh right-hand side every time: repeated solves in place would decay to denormals
-    let x0: Vec<Lane> = (0..t.n_dof() * nl)
-        .map(|i| [1.0 + (i % 7) as f64; LANES])
-        .collect();
+    // aligned like the march's state (see `LaneVec`)
+    let mut x0 = LaneVec::zeros(t.n_dof() * nl);
+    for (i, v) in x0.iter_mut().enumerate() {
+        *v = [1.0 + (i % 7) as f64; LANES];
+    }
     let mut x = x0.clone();
     c.bench_function("banded_solve_32_columns", |b| {
         b.iter(|| {

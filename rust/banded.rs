@@ -460,8 +460,8 @@ impl BandedCholesky {
     /// Solves `A X = B` in place for `nl · LANES` columns. `x` is row-major: row `i` is
     /// `x[i*nl .. (i+1)*nl]`, each [`Lane`] holding [`LANES`] columns.
     ///
-    /// Widths of 1, 2, 4 and 8 lanes run in place ([`Self::solve_rows`]); other widths are
-    /// solved in groups of those through a contiguous copy.
+    /// Widths of 1, 2, 4 and 8 lanes run in place ([`Self::solve_rows`]; the march uses up to 4);
+    /// other widths are solved in groups of those through a contiguous copy.
     pub fn solve_lanes(&self, x: &mut [Lane], nl: usize) {
         debug_assert_eq!(x.len(), self.n * nl);
         match nl {

@@ -85,7 +85,8 @@ pub fn random_phase(seed: u64, sample: u64, k: u64) -> f64 {
 /// `Ω_k x_j(t) = Ω_k x_j(0) + ω_k t`, so each step needs `e^{iω_k t}` once per frequency and a
 /// complex product per wheel; the phases are lanes of `cos φ`, `sin φ` per frequency.
 /// `e^{iω_k t}` advances by one rotation `e^{iω_k Δt}` a step and is evaluated afresh every
-/// [`REANCHOR`] steps, which bounds the rounding drift to a few ulps.
+/// [`REANCHOR`] steps, which bounds the rounding drift to about 1e-14 (no more than the direct
+/// evaluation's own rounding of `ω_k t`).
 pub struct SampledIrregularity<'a> {
     pub omegas: &'a [f64],
     pub amplitudes: &'a [f64],
@@ -213,8 +214,8 @@ impl BlockInput for SampledIrregularity<'_> {
         match self.nl {
             1 => self.combine::<1>(r),
             2 => self.combine::<2>(r),
-            // the march admits no other width
-            _ => self.combine::<4>(r),
+            4 => self.combine::<4>(r),
+            nl => unreachable!("the march admits widths 1, 2 and 4, not {nl}"),
         }
     }
 }

@@ -172,9 +172,11 @@ impl Csr {
 /// previous solve.
 ///
 /// One pass over the track rows: row `i` of `(u, w)` is moved to the next step (its new
-/// displacement is `b_i`), and row `i − reach` of the *next* step's `b` is formed (all its
-/// neighbours are moved by then) and goes through the forward sweep at once. The state is read
-/// once a step and `b` costs `nnz(M) + nnz(C)` multiply-adds.
+/// displacement is `b_i`, the uncoupled solve, plus the contact correction), and rows of the
+/// *next* step's `b` are formed a node pair at a time once all their neighbours are moved, and go
+/// through the forward sweep at once. The state is read once a step. The pairs multiply on the
+/// union of the two rows' patterns: 1.24 × `nnz(M) + nnz(C)` multiply-adds on the paper track
+/// (the flop counts report `nnz`, the useful work).
 #[derive(Clone, Debug, Default)]
 struct History {
     m: Csr,
@@ -711,7 +713,9 @@ impl<'s> Stepper<'s> {
         }
     }
 
-    /// Approximate flops of one step for one column (multiply-add = 2).
+    /// Approximate flops of one step for one column (multiply-add = 2): the useful work, i.e.
+    /// the non-zeros of `M` and `C`, the factor's profile and the influence ranges (the paired
+    /// history rows also multiply the zeros of their union pattern).
     pub fn flops_per_column_step(&self) -> f64 {
         let nt = self.nt as f64;
         let hist = 2.0 * (self.history.m.val.len() + self.history.c.val.len()) as f64;
@@ -860,7 +864,11 @@ impl<'s> Stepper<'s> {
                             Quantity::Acceleration => &st.av[dof * nl + l],
                         },
                         Source::Track { quantity, dof } => {
-                            let slot = self.observed.binary_search(&dof).unwrap_or_default();
+                            // `observed` holds every track DOF of the outputs (built from them)
+                            let slot = self
+                                .observed
+                                .binary_search(&dof)
+                                .expect("track output DOF is observed");
                             track.at(quantity, slot, l)
                         }
                         Source::Contact { wheel } => &lam[wheel * nl + l],

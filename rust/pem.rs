@@ -33,14 +33,14 @@ pub struct PemResult {
 struct BlockRecorder<'a> {
     n_out: usize,
     n_times: usize,
+    n_freq: usize,
     nl: usize,
     data: &'a mut [C64],
 }
 
 impl Recorder for BlockRecorder<'_> {
     fn record(&mut self, k: usize, values: &[Lane]) {
-        let n_freq = self.data.len() / (self.n_out * self.n_times);
-        for i in 0..n_freq {
+        for i in 0..self.n_freq {
             let (cr, ci) = (2 * i, 2 * i + 1);
             for o in 0..self.n_out {
                 let lane = |c: usize| values[o * self.nl + c / LANES][c % LANES];
@@ -118,6 +118,7 @@ pub fn run_pem(
             let mut rec = BlockRecorder {
                 n_out,
                 n_times,
+                n_freq: blk.count / 2,
                 nl,
                 data: slice,
             };
@@ -131,4 +132,21 @@ pub fn run_pem(
         n_freq,
         data,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::paper;
+
+    /// No requested outputs is an empty result, not a division by zero in the recorder.
+    #[test]
+    fn no_outputs_give_an_empty_result() {
+        let sys = CoupledSystem::new(&paper::vehicle(), Some(&paper::track()), &paper::run(8))
+            .expect("paper system");
+        let res = run_pem(&sys, &[], &[10.0, 20.0], &[1e-3, 1e-3], &Progress::new())
+            .expect("a run without outputs");
+        assert_eq!((res.n_outputs, res.n_freq), (0, 2));
+        assert!(res.data.is_empty());
+    }
 }
