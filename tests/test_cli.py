@@ -162,8 +162,9 @@ def test_subprocess_run_and_version(light_file, tmp_path):
 
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGINT")
 def test_subprocess_sigint_stops_a_run_with_status_130(tmp_path):
-    # a run of several seconds (full track, 60 frequencies), interrupted once it has started
-    case = pt.Case.paper().replace("analysis.n_freq", 60)
+    # a run of several seconds (the paper case: 3–5 s of work in 2026), interrupted 0.5 s after it
+    # has started
+    case = pt.Case.paper()
     path = tmp_path / "long.toml"
     pt.save_case(case, path)
     argv = [sys.executable, "-m", "pemtrack.cli", "run", str(path), "--out", str(tmp_path / "o"),

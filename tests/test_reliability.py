@@ -172,13 +172,13 @@ def test_the_gil_is_released_during_a_run():
     try:
         time.sleep(0.05)
         t0 = time.perf_counter()
-        pt.pem(pt.Case.paper().replace("analysis.n_freq", 8), outputs=OUTPUTS, threads=1)
+        pt.pem(pt.Case.paper().replace("analysis.n_freq", 32), outputs=OUTPUTS, threads=1)
         t1 = time.perf_counter()
     finally:
         stop.set()
         th.join()
     during = np.array([s for s in stamps if t0 <= s <= t1])
-    assert t1 - t0 > 0.2  # long enough to tell (about 2 s on 2 cores of 2026)
+    assert t1 - t0 > 0.2  # long enough to tell (about 0.9 s on one core of 2026)
     gaps = np.diff(np.concatenate([[t0], during, [t1]]))
     # holding the GIL for the run would stall the other thread for all of it
     assert gaps.max() < 0.5 * (t1 - t0), (gaps.max(), t1 - t0)
@@ -186,6 +186,8 @@ def test_the_gil_is_released_during_a_run():
 
 
 def _interrupt_after(delay: float, how: str) -> dict[str, float]:
+    """Sends Ctrl-C to the main thread after ``delay`` s. The runs it interrupts are many times
+    longer than ``delay``: a signal that arrived after the run had ended would interrupt pytest."""
     sent: dict[str, float] = {}
 
     def fire():
@@ -205,14 +207,15 @@ def _interrupt_after(delay: float, how: str) -> dict[str, float]:
     ("monte_carlo", "signal", 1),
 ])
 def test_ctrl_c_stops_a_long_run_within_a_second_and_the_interpreter_stays_usable(method, how, threads):
-    case = pt.Case.paper()  # the full paper case: ~15 s of work
-    sent = _interrupt_after(1.0, how)
+    # the full paper case (3–5 s of work for PEM, 10–25 s for these samples), stopped after 0.5 s
+    case = pt.Case.paper()
+    sent = _interrupt_after(0.5, how)
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
         if method == "pem":
             pt.pem(case, threads=threads)
         else:
-            pt.monte_carlo(case, n_samples=64, threads=threads)
+            pt.monte_carlo(case, n_samples=1024, threads=threads)
     t1 = time.perf_counter()
     assert "t" in sent, "the run ended before the interrupt was sent"
     assert t1 - sent["t"] < 1.5, f"KeyboardInterrupt arrived {t1 - sent['t']:.2f} s after Ctrl-C"
