@@ -1,0 +1,255 @@
+"""Plain numpy/scipy PEM march of the paper base case: the speed baseline for the Rust core.
+
+``python3 benches/numpy_reference.py [--n-freq N] [--threads T] [--start steady|rest]``
+
+The same algorithm as the core (SPEC §6, §9), written the textbook way with sensible numpy:
+
+* the model's matrices come from the core as data (``pemtrack._core.track_matrices`` /
+  ``vehicle_matrices`` via ``tests/test_dense_reference.py``), the Hermite rail interpolation,
+  wheel positions, lags and the Hertz stiffness are those of that independent reference;
+* Newmark average acceleration (β = 1/4, γ = 1/2) in ``(x, v, a)`` form, all ``2 · n_freq`` real
+  columns (cos/sin of every frequency) batched as one ``(n_dof, n_cols)`` array;
+* the constant track matrix ``A_t = K + 2/Δt C + 4/Δt² M`` factored once by
+  ``scipy.linalg.cholesky_banded`` and solved by ``cho_solve_banded`` on all columns each step;
+  the history ``M (a0 x + a2 v + a) + C (a1 x + v)`` by scipy.sparse CSR products;
+* the four moving contacts coupled exactly by a 4×4 Schur complement: ``x_t = x_t⁰ + Y λ`` with
+  ``Y = A_t⁻¹ N`` (a 4-column banded solve each step), the vehicle by a dense 10×10 inverse, and
+  ``(I/k_h + Eᵀ A_v⁻¹ E + Nᵀ Y) λ = Eᵀ x_v⁰ − Nᵀ x_t⁰ − r`` (λ: the wheel–rail forces);
+* the core's default ``steady`` start (the coupled harmonic state with the contacts frozen at t = 0,
+  at Newmark's discrete frequency; banded complex LU per frequency), or ``rest``.
+
+It prints its wall time, the wall time of ``pt.pem`` on the same case in the same process, their
+ratio, and the difference of the pseudo responses (must be round-off: < 1e-8 of each output's peak).
+numpy's BLAS (and LAPACK) use their default thread count (up to all cores); scipy.sparse is serial.
+``--n-freq 4`` is a quick check; the default 200 is the paper base case (about three minutes here).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+import pemtrack as pt
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import test_dense_reference as ref  # noqa: E402
+
+#: Outputs recorded by the reference and compared with the core.
+OUTPUTS = ("wheel_rail_force_1", "wheel_rail_force_2", "car_body_acceleration", "rail_acceleration",
+           "rail_displacement")
+
+#: Pass mark of the comparison: max |difference| / peak |reference| of these outputs (the others are
+#: printed too; a low-frequency acceleration is round-off amplified by 4/(ωΔt)², see the dense test).
+RTOL = 1e-8
+CHECKED = ("wheel_rail_force_1", "rail_acceleration")
+
+WHEELS = slice(6, 10)  # vehicle DOFs of the four wheelsets (E picks these)
+
+
+def paper_case(n_freq: int, start: str) -> pt.Case:
+    """The paper base case with ``n_freq`` frequencies and the given start."""
+    case = pt.Case.paper()
+    return dataclasses.replace(case, analysis=dataclasses.replace(case.analysis, n_freq=n_freq, start=start))
+
+
+def bandwidth(a: np.ndarray) -> int:
+    i, j = np.nonzero(a)
+    return int(np.abs(i - j).max())
+
+
+def upper_banded(a: np.ndarray, kd: int) -> np.ndarray:
+    """LAPACK upper band storage ``ab[kd + i - j, j] = a[i, j]`` (i ≤ j) of a symmetric matrix."""
+    ab = np.zeros((kd + 1, len(a)))
+    for k in range(kd + 1):
+        ab[kd - k, k:] = np.diagonal(a, k)
+    return ab
+
+
+def general_banded(a: np.ndarray, kd: int) -> np.ndarray:
+    """``solve_banded`` storage ``ab[kd + i - j, j] = a[i, j]`` with kd sub- and superdiagonals."""
+    ab = np.zeros((2 * kd + 1, len(a)))
+    for k in range(-kd, kd + 1):
+        ab[kd - k, max(k, 0):len(a) + min(k, 0)] = np.diagonal(a, k)
+    return ab
+
+
+def rail_weights(sysm: ref.Monolithic, x: float) -> tuple[np.ndarray, np.ndarray]:
+    """Track DOF indices and Hermite weights of the rail deflection at ``x`` (the element choice of
+    ``ref.Monolithic.rail_functional``)."""
+    nx = sysm.node_x
+    e = int(np.clip(np.searchsorted(nx, x, side="right") - 1, 0, len(nx) - 2))
+    idx = np.array([sysm.node_w[e], sysm.node_r[e], sysm.node_w[e + 1], sysm.node_r[e + 1]]) - 10
+    return idx, ref.hermite((x - nx[e]) / (nx[e + 1] - nx[e]), nx[e + 1] - nx[e])
+
+
+def as_real(z: np.ndarray) -> np.ndarray:
+    """Complex columns (…, n_freq) as real (cos, sin) column pairs (…, 2 n_freq), no copy."""
+    return np.ascontiguousarray(z).view(np.float64)
+
+
+def reference_pem(case: pt.Case) -> dict[str, np.ndarray]:
+    """Pseudo responses ``ũ(t, ω_k)`` (shape ``(n_time, n_freq)``, complex) of :data:`OUTPUTS`."""
+    p = pt.plan(case, OUTPUTS)
+    a = case.analysis
+    sysm = ref.assemble(case)
+    kh, dt, every, speed = sysm.kh, a.dt, a.output_every, p.speed
+    a0, a1, a2 = 4 / dt**2, 2 / dt, 4 / dt
+    omega = p.omega
+    n_freq, n_cols = len(omega), 2 * len(omega)
+    amp = np.sqrt(case.irregularity.temporal_psd(omega, speed))
+    offsets = np.array(case.vehicle.wheel_offsets)
+    lags = offsets / speed
+
+    # constant matrices: vehicle dense 10×10, track banded / CSR
+    mv, cv, kv = (m[:10, :10] for m in (sysm.M, sysm.C, sysm.K))
+    mt, ct, kt = (m[10:, 10:] for m in (sysm.M, sysm.C, sysm.K))
+    nt = len(mt)
+    kd = max(bandwidth(m) for m in (mt, ct, kt))
+    chol_t = sla.cholesky_banded(upper_banded(kt + a1 * ct + a0 * mt, kd), lower=False)
+    av_inv = np.linalg.inv(kv + a1 * cv + a0 * mv)
+    av_inv_e, gv = av_inv[:, WHEELS], av_inv[WHEELS, WHEELS]  # A_v⁻¹ E and Eᵀ A_v⁻¹ E
+    m_csr, c_csr = sp.csr_matrix(mt), sp.csr_matrix(ct)
+    cols4 = np.arange(4)
+
+    def contacts(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rail DOFs (4 contacts × 4), Hermite weights and the dense ``N`` (nt × 4) at step n."""
+        x_lead = p.lead_start + speed * n * dt
+        idx, w = map(np.array, zip(*(rail_weights(sysm, x_lead - d) for d in offsets), strict=True))
+        nmat = np.zeros((nt, 4))
+        nmat[idx.T, cols4] = w.T
+        return idx, w, nmat
+
+    def irregularity(n: int) -> np.ndarray:
+        """Pseudo irregularity ``r̃_j = α_k e^{iω_k (t − t_j)}`` under the 4 wheels, real columns."""
+        return as_real(amp * np.exp(1j * np.outer(n * dt - lags, omega)))
+
+    def rail_at(q: np.ndarray, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """``Nᵀ q`` for the contacts (idx, w of shape (4, 4)) or a point (shape (4,))."""
+        return np.einsum("...k,...kc->...c", w, q[idx])
+
+    obs_idx, obs_w = rail_weights(sysm, a.observation_points[0])
+    idx, w, nmat = contacts(0)
+    r = irregularity(0)
+
+    # initial state
+    if a.start == "steady":
+        # coupled harmonic state, contacts frozen at t = 0, at Newmark's discrete frequency
+        s = 1j * (2 / dt) * np.tan(omega * dt / 2)
+        mb, cb, kb = (general_banded(m, kd) for m in (mt, ct, kt))
+        r0 = r.view(np.complex128)
+        xt_c = np.empty((nt, n_freq), complex)
+        xv_c = np.empty((10, n_freq), complex)
+        for k, sk in enumerate(s):
+            y = sla.solve_banded((kd, kd), sk**2 * mb + sk * cb + kb, nmat, check_finite=False)
+            zv_inv = np.linalg.inv(sk**2 * mv + sk * cv + kv)
+            schur = np.eye(4) / kh + zv_inv[WHEELS, WHEELS] + nmat.T @ y
+            lam = np.linalg.solve(schur, -r0[:, k])
+            xv_c[:, k] = -zv_inv[:, WHEELS] @ lam
+            xt_c[:, k] = y @ lam
+        xt, vt, at = (as_real(f * xt_c) for f in (1, s, s**2))
+        xv, vv, av = (as_real(f * xv_c) for f in (1, s, s**2))
+    elif a.start == "rest":
+        # zero state, M a0 = f0 with f0 = k_h g r (g = e_w − N)
+        xt, vt = np.zeros((nt, n_cols)), np.zeros((nt, n_cols))
+        xv, vv = np.zeros((10, n_cols)), np.zeros((10, n_cols))
+        fv = np.zeros((10, n_cols))
+        fv[WHEELS] = kh * r
+        av = np.linalg.solve(mv, fv)
+        at = sla.cho_solve_banded((sla.cholesky_banded(upper_banded(mt, kd)), False), -kh * nmat @ r)
+    else:
+        raise ValueError(f"start: {a.start!r} not supported here (steady, rest)")
+
+    n_rec = p.n_steps // every + 1
+    rec = {name: np.empty((n_rec, n_cols)) for name in OUTPUTS}
+
+    def record(i: int, lam: np.ndarray) -> None:
+        rec["wheel_rail_force_1"][i], rec["wheel_rail_force_2"][i] = lam[0], lam[1]
+        rec["car_body_acceleration"][i] = av[0]
+        rec["rail_acceleration"][i] = rail_at(at, obs_idx, obs_w)
+        rec["rail_displacement"][i] = rail_at(xt, obs_idx, obs_w)
+
+    record(0, kh * (xv[WHEELS] - rail_at(xt, idx, w) - r))
+    hm, hc, tmp = (np.empty_like(xt) for _ in range(3))  # work arrays (no 4.6 MB temporaries a step)
+    for n in range(1, p.n_steps + 1):
+        # history right-hand sides b = M hm + C hc, hm = a0 x + a2 v + a, hc = a1 x + v
+        np.multiply(xt, a0, out=hm)
+        hm += np.multiply(vt, a2, out=tmp)
+        hm += at
+        np.multiply(xt, a1, out=hc)
+        hc += vt
+        bt = m_csr @ hm
+        bt += c_csr @ hc
+        hmv, hcv = a0 * xv + a2 * vv + av, a1 * xv + vv
+        bv = mv @ hmv + cv @ hcv
+        # uncoupled predictions, then the exact contact forces λ by the 4×4 Schur complement
+        xt0 = sla.cho_solve_banded((chol_t, False), bt, check_finite=False)
+        xv0 = av_inv @ bv
+        idx, w, nmat = contacts(n)
+        y = sla.cho_solve_banded((chol_t, False), nmat, check_finite=False)
+        schur = np.eye(4) / kh + gv + nmat.T @ y
+        r = irregularity(n)
+        lam = np.linalg.solve(schur, xv0[WHEELS] - rail_at(xt0, idx, w) - r)
+        xt0 += y @ lam
+        xv0 -= av_inv_e @ lam
+        # Newmark update, a' = a0 (x' − x) − a2 v − a = a0 x' − hm and v' = a1 (x' − x) − v = a1 x' − hc
+        for x, v, acc, x_new, h_m, h_c in ((xt, vt, at, xt0, hm, hc), (xv, vv, av, xv0, hmv, hcv)):
+            np.multiply(x_new, a0, out=acc)
+            acc -= h_m
+            np.multiply(x_new, a1, out=v)
+            v -= h_c
+            x[...] = x_new
+        if n % every == 0:
+            record(n // every, lam)
+    return {name: rec[name].view(np.complex128) for name in OUTPUTS}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n-freq", type=int, default=200, help="frequency points (200: the paper base case)")
+    ap.add_argument("--threads", type=int, default=None, help="threads of pt.pem (default: all cores)")
+    ap.add_argument("--start", choices=("steady", "rest"), default="steady", help="start of both runs")
+    args = ap.parse_args()
+    warnings.simplefilter("ignore", UserWarning)  # the German spectrum's validity band note
+
+    case = paper_case(args.n_freq, args.start)
+    p = pt.plan(case, OUTPUTS)
+    blas = {k: os.environ[k] for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS") if k in os.environ}
+    print(f"paper base case: {args.n_freq} frequencies ({2 * args.n_freq} real columns), {p.n_steps} steps, "
+          f"start {args.start!r}, {os.cpu_count()} cores")
+    print(f"reference: numpy {np.__version__}, scipy {__import__('scipy').__version__}, BLAS threads "
+          f"{blas or 'library default (up to all cores)'}; pt.pem threads: {args.threads or 'all'}")
+
+    t0 = time.perf_counter()
+    res = pt.pem(case, outputs=list(OUTPUTS), threads=args.threads)
+    t_core = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    want = reference_pem(case)
+    t_ref = time.perf_counter() - t0
+
+    print(f"numpy/scipy reference: {t_ref:9.3f} s")
+    print(f"pt.pem               : {t_core:9.3f} s  (core's own wall_time {res.wall_time:.3f} s)")
+    print(f"ratio reference / pt.pem: {t_ref / t_core:.1f}x")
+    print(f"{'output':24s} {'max|diff|/peak':>15s} {'worst per-frequency':>20s}")
+    ok = True
+    for name in OUTPUTS:
+        got, ref_u = res.pseudo(name), want[name]
+        diff, size = np.abs(got - ref_u), np.abs(ref_u)
+        rel = float(diff.max() / size.max())
+        per_freq = float((diff.max(axis=0) / size.max(axis=0)).max())
+        ok &= rel < RTOL or name not in CHECKED
+        print(f"{name:24s} {rel:15.2e} {per_freq:20.2e}{'  (checked)' if name in CHECKED else ''}")
+    print(f"agreement to round-off (checked outputs < {RTOL:g} of the peak): {'yes' if ok else 'NO'}")
+    sys.exit(0 if ok else 1)
+
+
+if __name__ == "__main__":
+    main()
