@@ -498,9 +498,19 @@ pub struct Stepper<'s> {
     /// `A_v⁻¹ E` (10 × 4) and `Eᵀ A_v⁻¹ E` (4 × 4)
     qv: [[f64; N_WHEELS]; N_DOF],
     etqv: [[f64; N_WHEELS]; N_WHEELS],
-    outputs: Vec<OutputDef>,
+    /// each output as `Σ coef · term`, track terms by their slot in `observed`
+    outputs: Vec<Vec<(Term, f64)>>,
     /// the track DOFs the outputs read, sorted
     observed: Vec<usize>,
+}
+
+/// Where an output term reads its value from in the march (see [`Source`]); track DOFs are
+/// resolved once to their slot in the [`TrackObservation`].
+#[derive(Clone, Copy, Debug)]
+enum Term {
+    Vehicle { quantity: Quantity, dof: usize },
+    Track { quantity: Quantity, slot: usize },
+    Contact { wheel: usize },
 }
 
 /// A block of consecutive columns marched by one thread: columns `first .. first + count`,
@@ -623,11 +633,10 @@ impl<'s> Stepper<'s> {
             qv,
             etqv,
             observed: Vec::new(),
-            outputs,
+            outputs: Vec::new(),
         };
         stepper.observed = {
-            let mut d: Vec<usize> = stepper
-                .outputs
+            let mut d: Vec<usize> = outputs
                 .iter()
                 .flat_map(|o| &o.terms)
                 .filter_map(|(src, _)| match *src {
@@ -639,6 +648,26 @@ impl<'s> Stepper<'s> {
             d.dedup();
             d
         };
+        stepper.outputs = outputs
+            .iter()
+            .map(|o| {
+                o.terms
+                    .iter()
+                    .map(|&(src, c)| {
+                        let term = match src {
+                            Source::Vehicle { quantity, dof } => Term::Vehicle { quantity, dof },
+                            Source::Track { quantity, dof } => Term::Track {
+                                quantity,
+                                // present: `observed` was collected from these terms
+                                slot: stepper.observed.partition_point(|&d| d < dof),
+                            },
+                            Source::Contact { wheel } => Term::Contact { wheel },
+                        };
+                        (term, c)
+                    })
+                    .collect()
+            })
+            .collect();
         if let Some(track) = &sys.track {
             let mut a = SymBanded::zeros(nt, track.stiffness.kd());
             for ((i, j, k), ((_, _, c), (_, _, m))) in track.stiffness.lower_entries().zip(
@@ -853,25 +882,18 @@ impl<'s> Stepper<'s> {
         out: &mut [Lane],
     ) {
         let nl = st.nl;
-        for (o, def) in self.outputs.iter().enumerate() {
+        for (o, terms) in self.outputs.iter().enumerate() {
             for l in 0..nl {
                 let mut acc = ZERO_LANE;
-                for &(src, c) in &def.terms {
-                    let x = match src {
-                        Source::Vehicle { quantity, dof } => match quantity {
+                for &(term, c) in terms {
+                    let x = match term {
+                        Term::Vehicle { quantity, dof } => match quantity {
                             Quantity::Displacement => &st.xv[dof * nl + l],
                             Quantity::Velocity => &st.vv[dof * nl + l],
                             Quantity::Acceleration => &st.av[dof * nl + l],
                         },
-                        Source::Track { quantity, dof } => {
-                            // `observed` holds every track DOF of the outputs (built from them)
-                            let slot = self
-                                .observed
-                                .binary_search(&dof)
-                                .expect("track output DOF is observed");
-                            track.at(quantity, slot, l)
-                        }
-                        Source::Contact { wheel } => &lam[wheel * nl + l],
+                        Term::Track { quantity, slot } => track.at(quantity, slot, l),
+                        Term::Contact { wheel } => &lam[wheel * nl + l],
                     };
                     axpy(&mut acc, c, x);
                 }
