@@ -203,9 +203,14 @@ impl PairCsr {
             start: vec![0],
             ..Default::default()
         };
-        for k in 0..n / 2 {
+        // with n odd the last pair's second row is empty
+        for k in 0..n.div_ceil(2) {
             let mut merged: Vec<(u32, [f64; 2])> = Vec::new();
-            for (half, r) in [2 * k, 2 * k + 1].into_iter().enumerate() {
+            for (half, r) in [2 * k, 2 * k + 1]
+                .into_iter()
+                .take_while(|&r| r < n)
+                .enumerate()
+            {
                 for e in m.start[r]..m.start[r + 1] {
                     let j = m.col[e];
                     match merged.iter_mut().find(|(c, _)| *c == j) {
@@ -271,57 +276,6 @@ impl History {
         (a, b)
     }
 
-    /// `b_r = (M u + C w)_r`, in two partial sums (even and odd entries of each row) so that
-    /// the multiply-adds of consecutive entries do not wait on each other.
-    #[inline(always)]
-    fn row<const NL: usize>(&self, r: usize, u: &[Row<NL>], w: &[Row<NL>]) -> Row<NL> {
-        let mut even = [[0.0; LANES]; NL];
-        let mut odd = [[0.0; LANES]; NL];
-        Self::accumulate::<NL>(&mut even, &mut odd, &self.m, r, u);
-        Self::accumulate::<NL>(&mut even, &mut odd, &self.c, r, w);
-        for g in 0..NL {
-            for q in 0..LANES {
-                even[g][q] += odd[g][q];
-            }
-        }
-        even
-    }
-
-    /// `even + odd += (mat · src)_r`, entries alternating between the two.
-    #[inline(always)]
-    fn accumulate<const NL: usize>(
-        even: &mut Row<NL>,
-        odd: &mut Row<NL>,
-        mat: &Csr,
-        r: usize,
-        src: &[Row<NL>],
-    ) {
-        let (cols, vals) = (
-            &mat.col[mat.start[r]..mat.start[r + 1]],
-            &mat.val[mat.start[r]..mat.start[r + 1]],
-        );
-        for (j, c) in cols.chunks_exact(2).zip(vals.chunks_exact(2)) {
-            let (s0, s1) = (&src[j[0] as usize], &src[j[1] as usize]);
-            for g in 0..NL {
-                for q in 0..LANES {
-                    even[g][q] = c[0].mul_add(s0[g][q], even[g][q]);
-                    odd[g][q] = c[1].mul_add(s1[g][q], odd[g][q]);
-                }
-            }
-        }
-        if let (Some(&j), Some(&c)) = (
-            cols.chunks_exact(2).remainder().first(),
-            vals.chunks_exact(2).remainder().first(),
-        ) {
-            let s = &src[j as usize];
-            for g in 0..NL {
-                for q in 0..LANES {
-                    even[g][q] = c.mul_add(s[g][q], even[g][q]);
-                }
-            }
-        }
-    }
-
     /// With `step`: moves `(u, w)` to the new displacements — `b` (the uncoupled solve `x⁰`)
     /// plus the contact correction — and replaces `b` by the next step's history; without:
     /// just forms `b` from the current `(u, w)`. Each row
@@ -357,7 +311,7 @@ impl History {
                     (b[r - 1], b[r]) = self.row_pair::<NL>(r / 2, u, w);
                     factor.forward_pair::<NL>(r / 2, b);
                 } else if r == n - 1 {
-                    b[r] = self.row::<NL>(r, u, w);
+                    b[r] = self.row_pair::<NL>(r / 2, u, w).0;
                 }
             }
         }
