@@ -1,7 +1,10 @@
-//! Fixed work for counting cycles: one 32-column block of the paper track marched `REPS` times
-//! through 256 steps. Run under `perf stat -e cycles:u,instructions:u`
-//! (`cargo bench --bench march_cycles -- REPS`): cycles a row-step are robust to other load on a
-//! shared machine, where wall times are not. Prints the work done so the counts can be divided.
+//! Fixed work for A/B comparisons of the kernel: one 32-column block (`NL=` lanes of 8 columns
+//! from the environment, default 4) of the paper track marched `REPS` times
+//! through 256 steps (`cargo bench --bench march_cycles -- REPS`). Prints the median and the
+//! fastest march in ns a row-step (one track DOF, one step, all the block's columns): other load
+//! on a shared machine only ever adds time, so the fastest march is the kernel's own speed. Under
+//! `perf stat -e cycles:u,instructions:u` (where the machine has counters) the printed work
+//! divides the counts.
 
 use pemtrack::newmark::{BlockInput, BlockState, Recorder, Stepper};
 use pemtrack::outputs::{OutputRequest, Quantity};
@@ -47,23 +50,33 @@ fn main() {
     ];
     let stepper = Stepper::new(&sys, &requests).expect("stepper");
     let progress = Progress::new();
-    let nl = 4;
+    let nl: usize = std::env::var("NL")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(4);
     let t0 = Instant::now();
-    for _ in 0..reps {
-        let st = BlockState::zeros(stepper.n_track(), nl);
-        stepper
-            .march(st, true, &mut Harmonic, &mut Sink, &progress)
-            .expect("march");
-    }
+    let mut times: Vec<f64> = (0..reps)
+        .map(|_| {
+            let st = BlockState::zeros(stepper.n_track(), nl);
+            let t = Instant::now();
+            stepper
+                .march(st, true, &mut Harmonic, &mut Sink, &progress)
+                .expect("march");
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
     let secs = t0.elapsed().as_secs_f64();
-    let row_steps = (reps * steps * stepper.n_track()) as f64;
+    times.sort_by(f64::total_cmp);
+    let per_row_step = |t: f64| t / (steps * stepper.n_track()) as f64 * 1e9;
+    let (fastest, median) = (per_row_step(times[0]), per_row_step(times[reps / 2]));
+    let flops = stepper.flops_per_column_step();
+    // other load on a shared machine only ever adds time: the fastest march is the kernel's
     println!(
-        "{reps} marches of {} columns x {steps} steps x {} DOFs: {:.3} s, {:.2} ns a row-step, {:.1} kflop a column-step",
+        "{reps} marches of {} columns x {steps} steps x {} DOFs: {secs:.3} s, {median:.2} ns a row-step median, fastest march {fastest:.2} ns a row-step = {:.1} GFLOP/s, {:.1} kflop a column-step",
         nl * LANES,
         stepper.n_track(),
-        secs,
-        secs / row_steps * 1e9,
-        stepper.flops_per_column_step() / 1e3
+        flops * (nl * LANES) as f64 / stepper.n_track() as f64 / fastest,
+        flops / 1e3
     );
-    println!("row_steps={row_steps}");
+    println!("row_steps={}", reps * steps * stepper.n_track());
 }
