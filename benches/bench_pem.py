@@ -1,11 +1,13 @@
-"""Python benchmark of pemtrack: ``python benches/bench_pem.py [--quick] [--mc]``.
+"""Python benchmark of pemtrack: ``python benches/bench_pem.py [--quick] [--mc] [--peak]``.
 
 Prints one table with, per run: wall time, time per DOF·step·column, GFLOP/s (from the core's
-flop count of a step), peak RSS (each run in its own process), and the thread speed-up against
-one thread in the same session; then the measured cost exponents in frequencies, track DOFs and
-time steps (one thread), and the paper's Table 1 for reference. Every run is repeated
-(``--repeat``, interleaved with the others) and its fastest repetition reported, with the spread
-(slowest / fastest): machines are shared and noisy, and other load only ever adds time.
+flop count of a step), with ``--peak`` the share of the machine's fp64 peak (measured by
+``cargo bench --bench fma_peak`` in the same session), peak RSS (each run in its own process), and
+the thread speed-up against one thread in the same session; then the measured cost exponents in
+frequencies, track DOFs and time steps (one thread), and the paper's Table 1 for reference. Every
+run is repeated (``--repeat``, interleaved with the others; the small runs of the exponents at
+least 5 times) and its fastest repetition reported, with the spread (slowest / fastest): machines
+are shared and noisy, and other load only ever adds time.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import argparse
 import dataclasses
 import json
 import os
+import re
 import subprocess
 import sys
 import warnings
@@ -83,12 +86,25 @@ def run_all(specs: list[dict], repeat: int) -> list[dict]:
     return best
 
 
+def fma_peak() -> dict[int, float]:
+    """GFLOP/s peak by thread count, the fastest of ``cargo bench --bench fma_peak``."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run(["cargo", "bench", "--quiet", "--bench", "fma_peak", "--", "20"], cwd=root,
+                         check=True, capture_output=True, text=True).stdout
+    found = re.findall(r"(\d+) thread\(s\): ([0-9.]+) GFLOP/s fastest", out)
+    if not found:
+        raise RuntimeError(f"no peak in the output of the fma_peak bench:\n{out}")
+    return {int(t): float(g) for t, g in found}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="40 frequencies instead of 200")
     ap.add_argument("--mc", action="store_true", help="also Monte Carlo with 500 samples")
     ap.add_argument("--threads", type=int, nargs="*", default=None, help="thread counts (default 1 and all)")
     ap.add_argument("--repeat", type=int, default=3, help="repetitions of each run (the fastest is reported)")
+    ap.add_argument("--peak", action="store_true",
+                    help="measure the fp64 peak (cargo bench --bench fma_peak) and report the share of it")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -102,23 +118,32 @@ def main() -> None:
         specs += [{"kind": "mc", "n_samples": 500, "n_freq": n_freq, "n_slabs": 20, "dt": 2.5e-4, "threads": t}
                   for t in threads]
     # cost exponents: d log(wall) / d log(size), one size doubled at a time, one thread
-    small = {"kind": "pem", "n_freq": 32, "n_slabs": 20, "dt": 2.5e-4, "threads": 1}
-    doubled = [("frequencies", {**small, "n_freq": 64}, "columns"),
+    small = {"kind": "pem", "n_freq": 64, "n_slabs": 20, "dt": 2.5e-4, "threads": 1}
+    doubled = [("frequencies", {**small, "n_freq": 128}, "columns"),
                ("track DOFs", {**small, "n_slabs": 40}, "dofs"),
                ("time steps", {**small, "dt": 1.25e-4}, "steps")]
-    results = run_all(specs + [small] + [d[1] for d in doubled], args.repeat)
-    rows, ref, grown = results[:len(specs)], results[len(specs)], results[len(specs) + 1:]
+    peak = fma_peak() if args.peak else {}
+    rows = run_all(specs, args.repeat)
+    # the small runs are cheap and noisier in proportion: more repetitions
+    ref, *grown = run_all([small] + [d[1] for d in doubled], max(args.repeat, 5))
     print(f"best of {args.repeat} runs each, interleaved\n")
     print(f"{'run':<28} {'threads':>7} {'wall s':>8} {'spread':>7} {'ns/DOF·step·col':>16} {'GFLOP/s':>8} "
-          f"{'RSS MB':>7} {'speed-up':>8}")
+          + (f"{'% peak':>7} " if peak else "") + f"{'RSS MB':>7} {'speed-up':>8}")
     for r in rows:
         one = next(x for x in rows if x["kind"] == r["kind"] and x["threads"] == threads[0])
         label = (f"PEM {r['n_freq']} freq" if r["kind"] == "pem" else f"MC {r['n_samples']} samples") + \
             f", {r['dofs']} DOF"
+        # the peak of as many cores as the run has threads (measured for 1 and all threads)
+        share = (f"{100 * r['gflops'] / peak.get(r['threads'], r['threads'] * peak[1]):7.1f} "
+                 if peak else "")
         print(f"{label:<28} {r['threads']:>7} {r['wall']:8.2f} {r['spread']:7.2f} {r['ns_per_dof_step_col']:16.3f} "
-              f"{r['gflops']:8.1f} {r['rss_mb']:7.0f} {one['wall'] / r['wall']:8.2f}")
+              f"{r['gflops']:8.1f} {share}{r['rss_mb']:7.0f} {one['wall'] / r['wall']:8.2f}")
 
-    print("\ncost exponents (wall ∝ size^p, from doubling each size, 1 thread; 1 means linear):")
+    if peak:
+        print("\nfp64 peak (cargo bench --bench fma_peak, fastest of 20): "
+              + ", ".join(f"{g:.1f} GFLOP/s on {t} thread(s)" for t, g in sorted(peak.items())))
+    print(f"\ncost exponents (wall ∝ size^p, from doubling each size, 1 thread, best of {max(args.repeat, 5)};"
+          " 1 means linear):")
     for (name, _, key), r in zip(doubled, grown, strict=True):
         p = np.log(r["wall"] / ref["wall"]) / np.log(r[key] / ref[key])
         print(f"  {name:<12} p = {p:.2f}  ({ref[key]} -> {r[key]}: {ref['wall']:.2f} s -> {r['wall']:.2f} s)")
