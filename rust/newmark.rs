@@ -327,13 +327,35 @@ struct ContactCorrection<'a> {
     /// `Y_j = A_t⁻¹ N_j` (zero outside `range[j]`)
     y: &'a [Vec<f64>; N_WHEELS],
     range: [(usize, usize); N_WHEELS],
+    /// the union of the ranges: most rows are outside it and need one test, not four
+    span: (usize, usize),
     /// `λ_j`, `[j * nl + l]`
     lam: &'a [Lane],
 }
 
-impl ContactCorrection<'_> {
+impl<'a> ContactCorrection<'a> {
+    fn new(
+        y: &'a [Vec<f64>; N_WHEELS],
+        range: [(usize, usize); N_WHEELS],
+        lam: &'a [Lane],
+    ) -> Self {
+        let span = range
+            .iter()
+            .filter(|(lo, hi)| lo < hi)
+            .fold((usize::MAX, 0), |(a, b), &(lo, hi)| (a.min(lo), b.max(hi)));
+        ContactCorrection {
+            y,
+            range,
+            span,
+            lam,
+        }
+    }
+
     #[inline(always)]
     fn add<const NL: usize>(&self, i: usize, row: &mut Row<NL>) {
+        if !(self.span.0..self.span.1).contains(&i) {
+            return;
+        }
         for j in 0..N_WHEELS {
             let (lo, hi) = self.range[j];
             if (lo..hi).contains(&i) {
@@ -1030,15 +1052,15 @@ impl<'s> Stepper<'s> {
                 }
             }
             // x_t = x_t⁰ + Σ_j Y_j λ_j, added as the pass reads each row
-            let correction = ContactCorrection {
-                y: &y,
-                range: if contacts.is_some() {
+            let correction = ContactCorrection::new(
+                &y,
+                if contacts.is_some() {
                     range
                 } else {
                     [(0, 0); N_WHEELS]
                 },
-                lam: &lam,
-            };
+                &lam,
+            );
             let record = n % every == 0;
             if record {
                 observed.capture::<NL>(rows_mut(&mut rhs_t), &correction, rows_mut(&mut u));
