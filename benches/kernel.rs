@@ -5,13 +5,16 @@
 //! * the march of one 32-column block through 256 steps (flops and GFLOP/s printed);
 //! * the paper case at 16 frequencies (one block per thread), all 5580 steps.
 
+mod common;
+
+use common::{Harmonic, Sink};
 use criterion::{criterion_group, criterion_main, Criterion};
-use pemtrack::newmark::{BlockInput, BlockState, Recorder, Stepper};
+use pemtrack::newmark::{BlockState, Stepper};
 use pemtrack::outputs::{OutputRequest, Quantity};
 use pemtrack::paper;
 use pemtrack::pem::run_pem;
 use pemtrack::progress::Progress;
-use pemtrack::scalar::{Lane, LaneVec, LANES};
+use pemtrack::scalar::{LaneVec, LANES};
 use pemtrack::system::CoupledSystem;
 use pemtrack::track::Layer;
 use std::hint::black_box;
@@ -30,22 +33,6 @@ fn requests() -> Vec<OutputRequest> {
             quantity: Quantity::Acceleration,
         },
     ]
-}
-
-struct Harmonic(usize);
-impl BlockInput for Harmonic {
-    fn irregularity(&mut self, n: usize, r: &mut [Lane]) {
-        for (i, v) in r.iter_mut().enumerate() {
-            *v = [1e-4 * ((n + i) as f64 * 0.01).sin(); LANES];
-        }
-        self.0 += 1;
-    }
-}
-struct Sink;
-impl Recorder for Sink {
-    fn record(&mut self, _k: usize, values: &[Lane]) {
-        black_box(values);
-    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -84,7 +71,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let st = BlockState::zeros(stepper.n_track(), nl);
             stepper
-                .march(st, true, &mut Harmonic(0), &mut Sink, &progress)
+                .march(st, true, &mut Harmonic, &mut Sink, &progress)
                 .unwrap();
         })
     });
@@ -94,7 +81,7 @@ fn bench(c: &mut Criterion) {
     for _ in 0..reps {
         let st = BlockState::zeros(stepper.n_track(), nl);
         stepper
-            .march(st, true, &mut Harmonic(0), &mut Sink, &progress)
+            .march(st, true, &mut Harmonic, &mut Sink, &progress)
             .unwrap();
     }
     let secs = t0.elapsed().as_secs_f64() / reps as f64;

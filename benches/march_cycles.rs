@@ -1,35 +1,22 @@
-//! Fixed work for A/B comparisons of the kernel: one 32-column block (`NL=` lanes of 8 columns
-//! from the environment, default 4) of the paper track marched `REPS` times
-//! through 256 steps (`cargo bench --bench march_cycles -- REPS`). Prints the median and the
+//! Fixed work for A/B comparisons of the kernel: one block of the paper track (`NL=` lanes of 8
+//! columns from the environment; default 4, i.e. 32 columns) marched `REPS` times through 256
+//! steps (`cargo bench --bench march_cycles -- REPS`). Prints the median and the
 //! fastest march in ns a row-step (one track DOF, one step, all the block's columns): other load
 //! on a shared machine only ever adds time, so the fastest march is the kernel's own speed. Under
 //! `perf stat -e cycles:u,instructions:u` (where the machine has counters) the printed work
 //! divides the counts.
 
-use pemtrack::newmark::{BlockInput, BlockState, Recorder, Stepper};
+mod common;
+
+use common::{Harmonic, Sink};
+use pemtrack::newmark::{BlockState, Stepper};
 use pemtrack::outputs::{OutputRequest, Quantity};
 use pemtrack::paper;
 use pemtrack::progress::Progress;
-use pemtrack::scalar::{Lane, LANES};
+use pemtrack::scalar::LANES;
 use pemtrack::system::CoupledSystem;
 use pemtrack::track::Layer;
-use std::hint::black_box;
 use std::time::Instant;
-
-struct Harmonic;
-impl BlockInput for Harmonic {
-    fn irregularity(&mut self, n: usize, r: &mut [Lane]) {
-        for (i, v) in r.iter_mut().enumerate() {
-            *v = [1e-4 * ((n + i) as f64 * 0.01).sin(); LANES];
-        }
-    }
-}
-struct Sink;
-impl Recorder for Sink {
-    fn record(&mut self, _k: usize, values: &[Lane]) {
-        black_box(values);
-    }
-}
 
 fn main() {
     // `cargo bench` passes `--bench`; the first numeric argument is the repetition count

@@ -179,8 +179,8 @@ impl Csr {
 /// (the flop counts report `nnz`, the useful work).
 #[derive(Clone, Debug, Default)]
 struct History {
-    m: Csr,
-    c: Csr,
+    /// `nnz(M) + nnz(C)`, the useful multiply-adds of a row of `b` summed over the rows
+    nnz: usize,
     m_pairs: PairCsr,
     c_pairs: PairCsr,
     reach: usize,
@@ -243,8 +243,7 @@ impl History {
         let reach = m.reach().max(c.reach());
         let (m_pairs, c_pairs) = (PairCsr::new(&m), PairCsr::new(&c));
         History {
-            m,
-            c,
+            nnz: m.val.len() + c.val.len(),
             m_pairs,
             c_pairs,
             reach,
@@ -435,6 +434,13 @@ impl TrackObservation {
 }
 
 /// Views a lane array as rows of `NL` lanes.
+fn rows<const NL: usize>(x: &[Lane]) -> &[Row<NL>] {
+    let (rows, rest) = x.as_chunks::<NL>();
+    debug_assert!(rest.is_empty());
+    rows
+}
+
+/// Views a lane array as rows of `NL` lanes, mutably.
 fn rows_mut<const NL: usize>(x: &mut [Lane]) -> &mut [Row<NL>] {
     let (rows, rest) = x.as_chunks_mut::<NL>();
     debug_assert!(rest.is_empty());
@@ -723,7 +729,7 @@ impl<'s> Stepper<'s> {
     /// history rows also multiply the zeros of their union pattern).
     pub fn flops_per_column_step(&self) -> f64 {
         let nt = self.nt as f64;
-        let hist = 2.0 * (self.history.m.val.len() + self.history.c.val.len()) as f64;
+        let hist = 2.0 * self.history.nnz as f64;
         let solve = self
             .track_factor
             .as_ref()
@@ -1063,7 +1069,7 @@ impl<'s> Stepper<'s> {
             );
             let record = n % every == 0;
             if record {
-                observed.capture::<NL>(rows_mut(&mut rhs_t), &correction, rows_mut(&mut u));
+                observed.capture::<NL>(rows(&rhs_t), &correction, rows(&u));
             }
             self.track_pass::<NL>(Some(&correction), &mut u, &mut w, &mut rhs_t);
             nm.advance(&mut st.xv, &mut st.vv, &mut st.av, &xv0);

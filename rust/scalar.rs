@@ -82,8 +82,9 @@ struct CacheLine(Lane);
 const _: () = assert!(std::mem::size_of::<CacheLine>() == std::mem::size_of::<Lane>());
 
 /// A vector of lanes starting on a cache-line boundary, so that no 512-bit load or store of a
-/// lane splits across two lines (a `Vec<Lane>` from the allocator need not start on one — glibc's sit 16 bytes off — and
-/// split accesses cost the march about a fifth of its time). Dereferences to `[Lane]`.
+/// lane splits across two lines. A `Vec<Lane>` from the allocator need not start on one (glibc's
+/// sit 16 bytes off), and split accesses cost the march about a fifth of its time. Dereferences
+/// to `[Lane]`.
 #[derive(Clone, Default)]
 pub struct LaneVec(Vec<CacheLine>);
 
