@@ -475,8 +475,8 @@ pub struct Stepper<'s> {
     history: History,
     influence: Influence,
     av_inv: Dense<f64>,
-    /// vehicle history rows (p, q, m), dense
-    hv: [Dense<f64>; 3],
+    /// vehicle history `b_v = P x + Q v + M a`: row `i`'s non-zero `(j, [p, q, m])`
+    vehicle_history: Vec<Vec<(usize, [f64; 3])>>,
     /// `A_v⁻¹ E` (10 × 4) and `Eᵀ A_v⁻¹ E` (4 × 4)
     qv: [[f64; N_WHEELS]; N_DOF],
     etqv: [[f64; N_WHEELS]; N_WHEELS],
@@ -598,6 +598,15 @@ impl<'s> Stepper<'s> {
             }
         }
         let av_inv = av.inverse("vehicle effective stiffness")?;
+        // the coupling pattern of the vehicle is sparse; the rows keep the dense order of `j`
+        let vehicle_history = (0..N_DOF)
+            .map(|i| {
+                (0..N_DOF)
+                    .map(|j| (j, [0, 1, 2].map(|h| hv[h].at(i, j))))
+                    .filter(|(_, pqm)| pqm.iter().any(|&v| v != 0.0))
+                    .collect()
+            })
+            .collect();
         let qv: [[f64; N_WHEELS]; N_DOF] =
             std::array::from_fn(|i| std::array::from_fn(|j| av_inv.at(i, WHEEL_DOF0 + j)));
         let etqv = std::array::from_fn(|i| qv[WHEEL_DOF0 + i]);
@@ -611,7 +620,7 @@ impl<'s> Stepper<'s> {
             history: History::default(),
             influence: Influence::default(),
             av_inv,
-            hv,
+            vehicle_history,
             qv,
             etqv,
             observed: Vec::new(),
@@ -979,41 +988,33 @@ impl<'s> Stepper<'s> {
         for n in 1..=self.sys.run.n_steps {
             let (contacts, sinv) = self.contact_step(n, &mut y, &mut range)?;
 
-            // vehicle history (the track's is in rhs_t already)
-            for i in 0..N_DOF {
-                for l in 0..nl {
-                    let mut acc = ZERO_LANE;
-                    for j in 0..N_DOF {
-                        let [p, q, m] = [
-                            self.hv[0].at(i, j),
-                            self.hv[1].at(i, j),
-                            self.hv[2].at(i, j),
-                        ];
-                        if p == 0.0 && q == 0.0 && m == 0.0 {
-                            continue;
-                        }
-                        let jj = j * nl + l;
+            // vehicle history (the track's is in rhs_t already), then its uncoupled solve
+            let (xv, vv, av) = (rows::<NL>(&st.xv), rows::<NL>(&st.vv), rows::<NL>(&st.av));
+            for (i, row) in self.vehicle_history.iter().enumerate() {
+                let mut acc = [ZERO_LANE; NL];
+                for &(j, [p, q, m]) in row {
+                    for l in 0..NL {
                         for c in 0..LANES {
-                            acc[c] += p * st.xv[jj][c] + q * st.vv[jj][c] + m * st.av[jj][c];
+                            acc[l][c] += p * xv[j][l][c] + q * vv[j][l][c] + m * av[j][l][c];
                         }
                     }
-                    rhs_v[i * nl + l] = acc;
                 }
+                rows_mut::<NL>(&mut rhs_v)[i] = acc;
             }
-
-            // uncoupled solves
-            // the forward sweep was done in the history pass
+            // the track's forward sweep was done in the history pass
             if let Some(f) = &self.track_factor {
                 f.backward_rows::<NL>(rows_mut(&mut rhs_t));
             }
-            for i in 0..N_DOF {
-                for l in 0..nl {
-                    let mut acc = ZERO_LANE;
-                    for j in 0..N_DOF {
-                        axpy(&mut acc, self.av_inv.at(i, j), &rhs_v[j * nl + l]);
+            let rv = rows::<NL>(&rhs_v);
+            for (i, x0) in rows_mut::<NL>(&mut xv0).iter_mut().enumerate() {
+                let mut acc = [ZERO_LANE; NL];
+                for (j, rj) in rv.iter().enumerate() {
+                    let a = self.av_inv.at(i, j);
+                    for l in 0..NL {
+                        axpy(&mut acc[l], a, &rj[l]);
                     }
-                    xv0[i * nl + l] = acc;
                 }
+                *x0 = acc;
             }
 
             // contact forces (exact coupling) and the corrections
