@@ -13,8 +13,9 @@
 //!    [`newmark`] (the coupled step, contact coupled exactly by a Schur complement on the four
 //!    wheel–rail forces), [`harmonic`] (the frozen-contact steady state used as a start), and
 //!    [`outputs`] (the linear functionals that are stored);
-//! 4. drivers — [`excitation`] (pseudo and sampled irregularity inputs), [`pem`],
-//!    [`monte_carlo`], with [`progress`] for progress and cancellation;
+//! 4. drivers — [`excitation`] (pseudo and sampled irregularity inputs), [`schedule`] (column
+//!    blocks and their queue over threads), [`pem`], [`monte_carlo`], with [`progress`] for
+//!    progress and cancellation;
 //! 5. `python` (feature `python`) — the pyo3 bindings, the only module that knows Python.
 //!
 //! Units are SI throughout: m, s, kg, N, rad.
@@ -36,6 +37,7 @@ pub mod paper;
 pub mod pem;
 pub mod progress;
 pub mod scalar;
+pub mod schedule;
 pub mod system;
 pub mod track;
 pub mod vehicle;

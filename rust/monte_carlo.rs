@@ -8,10 +8,11 @@
 use crate::error::{CoreError, Result};
 use crate::excitation::SampledIrregularity;
 use crate::harmonic::{unit_state, HarmonicState};
-use crate::newmark::{column_blocks, BlockState, Recorder, Stepper};
+use crate::newmark::{BlockState, Recorder, Stepper};
 use crate::outputs::OutputRequest;
 use crate::progress::Progress;
 use crate::scalar::{Lane, LANES};
+use crate::schedule::{column_blocks, run_queued};
 use crate::system::{CoupledSystem, Start};
 use crate::vehicle::N_WHEELS;
 use num_complex::Complex64 as C64;
@@ -130,52 +131,48 @@ pub fn run_monte_carlo(
         Vec::new()
     };
 
-    let blocks = blocks
-        .par_iter()
-        .map(|blk| {
-            let (first, count, nl) = (blk.first, blk.count, blk.nl);
-            let mut input =
-                SampledIrregularity::new(sys, omegas, amplitudes, settings.seed, first, count, nl);
-            let st = if states.is_empty() {
-                BlockState::zeros(stepper.n_track(), nl)
-            } else {
-                // r_s = Σ a_k Re(e^{i(φ_ks + Ω_k x_1(0))} e^{iω_k (t − t_j)}): combine unit states
-                let lead = sys.wheel_positions(0)[0];
-                stepper.state_from_harmonics(nl, &states, &|col, k| {
-                    if col < count {
-                        let (l, q) = (col / LANES, col % LANES);
-                        let phi =
-                            C64::new(input.cos_phi[k * nl + l][q], input.sin_phi[k * nl + l][q]);
-                        phi * C64::from_polar(amplitudes[k], omegas[k] / sys.run.speed * lead)
-                    } else {
-                        C64::new(0.0, 0.0)
-                    }
-                })
-            };
-            let mut rec = McRecorder {
-                n_out,
-                nl,
-                count,
-                keep: &settings.keep,
-                n_times,
-                limit: settings.contact_limit,
-                sum: vec![0.0; n_times * n_out],
-                sum_sq: vec![0.0; n_times * n_out],
-                samples: vec![0.0; settings.keep.len() * n_times * count],
-                exceed_steps: vec![0; count],
-                exceed_per_step: vec![0; n_steps + 1],
-            };
-            stepper.march(st, states.is_empty(), &mut input, &mut rec, progress)?;
-            Ok((
-                rec.sum,
-                rec.sum_sq,
-                rec.samples,
-                rec.exceed_steps,
-                rec.exceed_per_step,
-                count,
-            ))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let blocks = run_queued(blocks, |blk| {
+        let (first, count, nl) = (blk.first, blk.count, blk.nl);
+        let mut input =
+            SampledIrregularity::new(sys, omegas, amplitudes, settings.seed, first, count, nl);
+        let st = if states.is_empty() {
+            BlockState::zeros(stepper.n_track(), nl)
+        } else {
+            // r_s = Σ a_k Re(e^{i(φ_ks + Ω_k x_1(0))} e^{iω_k (t − t_j)}): combine unit states
+            let lead = sys.wheel_positions(0)[0];
+            stepper.state_from_harmonics(nl, &states, &|col, k| {
+                if col < count {
+                    let (l, q) = (col / LANES, col % LANES);
+                    let phi = C64::new(input.cos_phi[k * nl + l][q], input.sin_phi[k * nl + l][q]);
+                    phi * C64::from_polar(amplitudes[k], omegas[k] / sys.run.speed * lead)
+                } else {
+                    C64::new(0.0, 0.0)
+                }
+            })
+        };
+        let mut rec = McRecorder {
+            n_out,
+            nl,
+            count,
+            keep: &settings.keep,
+            n_times,
+            limit: settings.contact_limit,
+            sum: vec![0.0; n_times * n_out],
+            sum_sq: vec![0.0; n_times * n_out],
+            samples: vec![0.0; settings.keep.len() * n_times * count],
+            exceed_steps: vec![0; count],
+            exceed_per_step: vec![0; n_steps + 1],
+        };
+        stepper.march(st, states.is_empty(), &mut input, &mut rec, progress)?;
+        Ok((
+            rec.sum,
+            rec.sum_sq,
+            rec.samples,
+            rec.exceed_steps,
+            rec.exceed_per_step,
+            count,
+        ))
+    })?;
 
     let n_keep = settings.keep.len();
     let mut res = McResult {

@@ -495,32 +495,6 @@ enum Term {
     Contact { wheel: usize },
 }
 
-/// A block of consecutive columns marched by one thread: columns `first .. first + count`,
-/// in `nl` lanes a row.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ColumnBlock {
-    pub first: usize,
-    pub count: usize,
-    pub nl: usize,
-}
-
-/// Splits `n_cols` columns into blocks of `block_columns`; the last block gets the narrowest
-/// compiled width that holds its columns, so that no thread marches padding. The split depends
-/// on the sizes only, never on the thread count.
-pub fn column_blocks(n_cols: usize, block_columns: usize) -> Vec<ColumnBlock> {
-    (0..n_cols.div_ceil(block_columns))
-        .map(|b| {
-            let first = b * block_columns;
-            let count = block_columns.min(n_cols - first);
-            ColumnBlock {
-                first,
-                count,
-                nl: count.div_ceil(LANES).next_power_of_two(),
-            }
-        })
-        .collect()
-}
-
 /// Lane state of a block of columns: displacement, velocity, acceleration of the vehicle
 /// (`N_DOF · nl` lanes) and the track (`n_track · nl` lanes), row-major by DOF.
 #[derive(Clone, Debug)]

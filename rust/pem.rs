@@ -3,20 +3,22 @@
 //! For each circular frequency `ω_k` the pseudo irregularity under wheel `j` is
 //! `r̃_j = α_k exp(iω_k (t − t_j))` with `α_k = sqrt(S_r(ω_k))`; the pseudo response `ũ(ω_k, t)`
 //! of every output gives `S_uu(ω_k, t) = |ũ|²` (done in Python). Frequencies are independent,
-//! so blocks of `block_columns / 2` frequencies march through all steps on separate threads;
-//! each block writes its own frequencies' slice of the result, so the numbers do not depend on
-//! the thread count and the result is the only copy of the responses.
+//! so blocks of `block_columns / 2` frequencies march through all steps on separate threads
+//! (the last, narrower block cut so that it does not run alone, see
+//! [`balanced_column_blocks`]); each block writes its own frequencies' slice of the result, so
+//! the numbers do not depend on the thread count or the split, and the result is the only copy
+//! of the responses.
 
 use crate::error::{CoreError, Result};
 use crate::excitation::PseudoExcitation;
 use crate::harmonic::unit_state;
-use crate::newmark::{column_blocks, BlockState, Recorder, Stepper};
+use crate::newmark::{BlockState, Recorder, Stepper};
 use crate::outputs::OutputRequest;
 use crate::progress::Progress;
 use crate::scalar::{Lane, LANES};
+use crate::schedule::{balanced_column_blocks, run_queued};
 use crate::system::{CoupledSystem, Start};
 use num_complex::Complex64 as C64;
-use rayon::prelude::*;
 
 /// Complex pseudo responses, `[frequency][output][time]` (a block's frequencies are one
 /// contiguous slice).
@@ -73,7 +75,11 @@ pub fn run_pem(
         }
     }
     let stepper = Stepper::new(sys, requests)?;
-    let blocks = column_blocks(2 * omegas.len(), sys.run.block_columns);
+    let blocks = balanced_column_blocks(
+        2 * omegas.len(),
+        sys.run.block_columns,
+        rayon::current_num_threads(),
+    );
     let n_times = sys.n_output_times();
     let n_out = stepper.n_outputs();
     progress.set_total((blocks.len() * sys.run.n_steps) as u64);
@@ -88,44 +94,37 @@ pub fn run_pem(
         rest = tail;
     }
 
-    blocks
-        .par_iter()
-        .zip(slices)
-        .map(|(blk, slice)| {
-            let nl = blk.nl;
-            let (k0, k1) = (blk.first / 2, (blk.first + blk.count) / 2);
-            let (w, a) = (&omegas[k0..k1], &amplitudes[k0..k1]);
-            let st = match sys.run.start {
-                Start::Steady => {
-                    let states = w
-                        .iter()
-                        .map(|&wk| unit_state(sys, wk))
-                        .collect::<Result<Vec<_>>>()?;
-                    // cos column: Re(α X); sin column: Im(α X) = Re(−iα X)
-                    stepper.state_from_harmonics(nl, &states, &|col, k| match (
-                        col / 2 == k,
-                        col % 2,
-                    ) {
-                        (true, 0) => C64::new(a[k], 0.0),
-                        (true, _) => C64::new(0.0, -a[k]),
-                        _ => C64::new(0.0, 0.0),
-                    })
-                }
-                _ => BlockState::zeros(stepper.n_track(), nl),
-            };
-            let mut input =
-                PseudoExcitation::new(w, a, sys.wheel_lags(), sys.run.dt, sys.run.start, nl);
-            let mut rec = BlockRecorder {
-                n_out,
-                n_times,
-                n_freq: blk.count / 2,
-                nl,
-                data: slice,
-            };
-            let rest = sys.run.start != Start::Steady;
-            stepper.march(st, rest, &mut input, &mut rec, progress)
-        })
-        .collect::<Result<()>>()?;
+    run_queued(blocks.iter().zip(slices).collect(), |(blk, slice)| {
+        let nl = blk.nl;
+        let (k0, k1) = (blk.first / 2, (blk.first + blk.count) / 2);
+        let (w, a) = (&omegas[k0..k1], &amplitudes[k0..k1]);
+        let st = match sys.run.start {
+            Start::Steady => {
+                let states = w
+                    .iter()
+                    .map(|&wk| unit_state(sys, wk))
+                    .collect::<Result<Vec<_>>>()?;
+                // cos column: Re(α X); sin column: Im(α X) = Re(−iα X)
+                stepper.state_from_harmonics(nl, &states, &|col, k| match (col / 2 == k, col % 2) {
+                    (true, 0) => C64::new(a[k], 0.0),
+                    (true, _) => C64::new(0.0, -a[k]),
+                    _ => C64::new(0.0, 0.0),
+                })
+            }
+            _ => BlockState::zeros(stepper.n_track(), nl),
+        };
+        let mut input =
+            PseudoExcitation::new(w, a, sys.wheel_lags(), sys.run.dt, sys.run.start, nl);
+        let mut rec = BlockRecorder {
+            n_out,
+            n_times,
+            n_freq: blk.count / 2,
+            nl,
+            data: slice,
+        };
+        let rest = sys.run.start != Start::Steady;
+        stepper.march(st, rest, &mut input, &mut rec, progress)
+    })?;
     Ok(PemResult {
         n_outputs: n_out,
         n_times,

@@ -327,7 +327,10 @@ def _bits(a: np.ndarray) -> np.ndarray:
 
 
 def test_pem_is_bitwise_the_same_for_any_thread_count():
-    case = reduced_case(n_freq=40)  # 3 blocks of 16 frequencies
+    # 80 columns: blocks of 32, 32, 16 on one thread; on two the 16 become two blocks of 8
+    # (schedule::balanced_column_blocks), so this also checks that a column's numbers do not
+    # depend on the block it is marched in
+    case = reduced_case(n_freq=40)
     runs = [pt.pem(case, outputs=OUTPUTS, threads=t) for t in (1, 2, 1)]
     runs.append(pt.pem(case, outputs=OUTPUTS))  # all cores
     for r in runs[1:]:

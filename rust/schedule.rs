@@ -1,0 +1,228 @@
+//! Column blocks, and how the drivers spread them over threads.
+//!
+//! A block of columns marches through all steps on one thread (its state stays in that core's
+//! L2), so a run's parallelism is its number of blocks. Blocks are handed out one at a time from
+//! a single queue, widest first: a thread that finishes takes the next block, so all threads
+//! stay busy to the end. Block `b`'s result is returned in slot `b` whichever thread ran it, so
+//! results never depend on the thread count or on the order in which blocks finish.
+
+use crate::error::Result;
+use crate::scalar::LANES;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// A block of consecutive columns marched by one thread: columns `first .. first + count`,
+/// in `nl` lanes a row (`nl` is a compiled width: 1, 2 or 4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ColumnBlock {
+    pub first: usize,
+    pub count: usize,
+    pub nl: usize,
+}
+
+/// Splits `n_cols` columns into blocks of `block_columns`; the last block gets the narrowest
+/// compiled width that holds its columns. The split depends on the sizes only, never on the
+/// thread count: drivers that sum over blocks (Monte Carlo) need that for reproducible sums.
+pub fn column_blocks(n_cols: usize, block_columns: usize) -> Vec<ColumnBlock> {
+    (0..n_cols.div_ceil(block_columns))
+        .map(|b| {
+            let first = b * block_columns;
+            let count = block_columns.min(n_cols - first);
+            ColumnBlock {
+                first,
+                count,
+                nl: count.div_ceil(LANES).next_power_of_two(),
+            }
+        })
+        .collect()
+}
+
+/// The blocks of [`column_blocks`] for a run on `threads` threads whose columns do not depend on
+/// the block they are marched in (PEM: every column is its own frequency's cos or sin part).
+///
+/// When the full blocks divide evenly over the threads, a narrower last block would run alone
+/// after all of them, with the other threads idle. It is then cut into one-lane blocks (at most
+/// one a thread; two lanes and one with two threads) that run side by side. Per-row costs do not
+/// shrink with the width, so a one-lane block costs about 0.6 of a four-lane one and a two-lane
+/// block about 0.7 (`march_cycles` with `NL=1, 2, 4`): the run ends sooner although it does a
+/// little more work. Otherwise the last block already runs beside the last round of full blocks,
+/// and the split is that of [`column_blocks`].
+pub fn balanced_column_blocks(
+    n_cols: usize,
+    block_columns: usize,
+    threads: usize,
+) -> Vec<ColumnBlock> {
+    let mut blocks = column_blocks(n_cols, block_columns);
+    let full = blocks.len() - usize::from(!n_cols.is_multiple_of(block_columns));
+    let lanes = (n_cols % block_columns).div_ceil(LANES);
+    if threads < 2 || full == 0 || !full.is_multiple_of(threads) || lanes < 2 {
+        return blocks;
+    }
+    let Some(last) = blocks.pop() else {
+        return blocks;
+    };
+    let (pieces, end) = (lanes.min(threads), last.first + last.count);
+    let mut first = last.first;
+    for p in 0..pieces {
+        let width = lanes / pieces + usize::from(p < lanes % pieces);
+        let count = (width * LANES).min(end - first);
+        blocks.push(ColumnBlock {
+            first,
+            count,
+            nl: width.next_power_of_two(),
+        });
+        first += count;
+    }
+    blocks
+}
+
+/// Runs `work` on every item on the current rayon pool's threads, each thread taking the next
+/// item from one queue in the given order (give the widest blocks first), and returns the
+/// results in item order. After an item fails, items not yet started are skipped, and the error
+/// of the first failed item (by position) is returned.
+pub fn run_queued<I: Send, R: Send>(
+    items: Vec<I>,
+    work: impl Fn(I) -> Result<R> + Sync,
+) -> Result<Vec<R>> {
+    let n = items.len();
+    let queue: Vec<Mutex<Option<I>>> = items.into_iter().map(|i| Mutex::new(Some(i))).collect();
+    let done: Vec<Mutex<Option<Result<R>>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let (next, failed) = (AtomicUsize::new(0), AtomicBool::new(false));
+    let worker = || {
+        while !failed.load(Ordering::Relaxed) {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            // each index is handed out once, so each item is taken once
+            let Some(item) = queue.get(k).and_then(|q| take(q)) else {
+                break;
+            };
+            let res = work(item);
+            if res.is_err() {
+                failed.store(true, Ordering::Relaxed);
+            }
+            *lock(&done[k]) = Some(res);
+        }
+    };
+    rayon::scope(|s| {
+        for _ in 0..rayon::current_num_threads().min(n) {
+            s.spawn(|_| worker());
+        }
+    });
+    let mut out = Vec::with_capacity(n);
+    for slot in done {
+        match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(Ok(r)) => out.push(r),
+            Some(Err(e)) => return Err(e),
+            // skipped after a failure: the failure comes later in the list
+            None => {}
+        }
+    }
+    Ok(out)
+}
+
+/// Locks a slot; a panic while one was held is reported by `rayon::scope` itself, so a poisoned
+/// lock carries nothing worth refusing.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn take<I>(slot: &Mutex<Option<I>>) -> Option<I> {
+    lock(slot).take()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::CoreError;
+
+    /// Every column lies in exactly one block, in order, and fits its block's lanes.
+    fn assert_partition(blocks: &[ColumnBlock], n_cols: usize) {
+        let mut next = 0;
+        for b in blocks {
+            assert_eq!(b.first, next);
+            assert!(b.count >= 1 && b.count <= b.nl * LANES, "{b:?}");
+            assert!([1, 2, 4].contains(&b.nl), "{b:?}");
+            next += b.count;
+        }
+        assert_eq!(next, n_cols);
+    }
+
+    /// Greedy makespan of the blocks on `threads` threads, in the cost model of the docs
+    /// (1, 2, 4 lanes cost 0.6, 0.7, 1).
+    fn makespan(blocks: &[ColumnBlock], threads: usize) -> f64 {
+        let mut busy = vec![0.0f64; threads];
+        for b in blocks {
+            let cost = [0.6, 0.7, 0.0, 1.0][b.nl - 1];
+            let t = (0..threads)
+                .min_by(|&a, &c| busy[a].total_cmp(&busy[c]))
+                .expect("threads >= 1");
+            busy[t] += cost;
+        }
+        busy.into_iter().fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn balanced_blocks_partition_the_columns_and_never_end_later() {
+        for n_cols in 1..=300 {
+            let plain = column_blocks(n_cols, 32);
+            assert_partition(&plain, n_cols);
+            for threads in 1..=16 {
+                let b = balanced_column_blocks(n_cols, 32, threads);
+                assert_partition(&b, n_cols);
+                assert!(makespan(&b, threads) <= makespan(&plain, threads) + 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn the_paper_run_on_two_threads_ends_with_two_one_lane_blocks() {
+        // 200 frequencies: 400 columns, 12 blocks of 32 and 16 columns left
+        let b = balanced_column_blocks(400, 32, 2);
+        assert_eq!(b.len(), 14);
+        assert_eq!(
+            b[12],
+            ColumnBlock {
+                first: 384,
+                count: 8,
+                nl: 1
+            }
+        );
+        assert_eq!(
+            b[13],
+            ColumnBlock {
+                first: 392,
+                count: 8,
+                nl: 1
+            }
+        );
+        assert!(makespan(&b, 2) < makespan(&column_blocks(400, 32), 2) - 0.05);
+        // one thread, or full blocks that do not divide evenly: the plain split
+        assert_eq!(balanced_column_blocks(400, 32, 1), column_blocks(400, 32));
+        assert_eq!(balanced_column_blocks(400, 32, 8), column_blocks(400, 32));
+    }
+
+    #[test]
+    fn queued_results_come_back_in_item_order_and_the_first_error_wins() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .expect("pool");
+        let squares = pool.install(|| run_queued((0..50u64).collect(), |i| Ok(i * i)));
+        assert_eq!(
+            squares.expect("no failure"),
+            (0..50u64).map(|i| i * i).collect::<Vec<_>>()
+        );
+        let failing = pool.install(|| {
+            run_queued((0..50usize).collect(), |i| {
+                if i == 7 || i == 9 {
+                    Err(CoreError::invalid("item", format!("{i}")))
+                } else {
+                    Ok(i)
+                }
+            })
+        });
+        match failing {
+            Err(e) => assert!(e.to_string().contains('7'), "{e}"),
+            Ok(_) => panic!("a failed item must fail the run"),
+        }
+    }
+}
