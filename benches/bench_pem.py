@@ -4,7 +4,8 @@ Prints one table with, per run: wall time, time per DOF·step·column, GFLOP/s (
 flop count of a step), with ``--peak`` the share of the machine's fp64 peak (measured by
 ``cargo bench --bench fma_peak`` in the same session), peak RSS (each run in its own process), and
 the thread speed-up against one thread in the same session; then the measured cost exponents in
-frequencies, track DOFs and time steps (one thread), and the paper's Table 1 for reference. Every
+frequencies, track DOFs and time steps (one thread), and the PEM thread scaling beside the paper's
+Table 1 (on a machine with 16 cores: ``--threads 1 2 4 8 16``). Every
 run is repeated (``--repeat``, interleaved with the others; the small runs of the exponents at
 least 5 times) and its fastest repetition reported, with the spread (slowest / fastest): machines
 are shared and noisy, and other load only ever adds time.
@@ -147,10 +148,26 @@ def main() -> None:
     for (name, _, key), r in zip(doubled, grown, strict=True):
         p = np.log(r["wall"] / ref["wall"]) / np.log(r[key] / ref[key])
         print(f"  {name:<12} p = {p:.2f}  ({ref[key]} -> {r[key]}: {ref['wall']:.2f} s -> {r['wall']:.2f} s)")
-    print("\npaper's Table 1 (40 frequency points, 2.67 GHz processors):")
-    for k, v in PAPER_TABLE_1.items():
-        print(f"  {k} processor(s): {v:7.1f} s  ({v / 40:.1f} s a frequency point)")
+    print_scaling([r for r in rows if r["kind"] == "pem"])
 
+
+def print_scaling(pem_rows: list[dict]) -> None:
+    """This run's PEM thread scaling beside the paper's Table 1 (40 frequency points, 2.67 GHz)."""
+    ours = {r["threads"]: r for r in pem_rows}
+    one = ours.get(1)
+    n_freq = pem_rows[0]["n_freq"]
+    print(f"\nthread scaling beside the paper's Table 1 (here {n_freq} frequency points, the paper 40)")
+    print(f"{'threads':>7} {'wall s':>8} {'s/freq':>8} {'speed-up':>8} {'effic.':>6}   "
+          f"{'paper s':>8} {'s/freq':>7} {'speed-up':>8}")
+    for t in sorted(set(ours) | set(PAPER_TABLE_1)):
+        mine = f"{'':>40}"
+        if t in ours:
+            w = ours[t]["wall"]
+            gain = f"{one['wall'] / w:8.2f} {one['wall'] / w / t:6.2f}" if one else f"{'':>15}"
+            mine = f"{w:8.2f} {w / n_freq:8.4f} {gain}"
+        paper = (f"{PAPER_TABLE_1[t]:8.1f} {PAPER_TABLE_1[t] / 40:7.1f} {PAPER_TABLE_1[1] / PAPER_TABLE_1[t]:8.2f}"
+                 if t in PAPER_TABLE_1 else "")
+        print(f"{t:>7} {mine}   {paper}")
 
 if __name__ == "__main__":
     main()
