@@ -158,30 +158,38 @@ impl<'a> SampledIrregularity<'a> {
     }
 
     /// `r_j = Σ_k Re(z_jk) cos φ_k − Im(z_jk) sin φ_k` for rows of `NL` lanes, the cos and sin
-    /// sums in separate accumulators held in registers.
+    /// sums in separate accumulators held in registers; two wheels at a time, so that each
+    /// frequency's `cos φ`, `sin φ` lanes are loaded once for both.
     fn combine<const NL: usize>(&self, r: &mut [Lane]) {
         let nk = self.omegas.len();
         let (cp, sp) = (
             self.cos_phi.as_chunks::<NL>().0,
             self.sin_phi.as_chunks::<NL>().0,
         );
-        for (j, out) in r.as_chunks_mut::<NL>().0.iter_mut().enumerate() {
-            let (mut ac, mut as_) = ([[0.0; LANES]; NL], [[0.0; LANES]; NL]);
-            let (zr, zi) = (
-                &self.z_re[j * nk..(j + 1) * nk],
-                &self.z_im[j * nk..(j + 1) * nk],
-            );
-            for (((&a, &b), c), s) in zr.iter().zip(zi).zip(cp).zip(sp) {
+        for (pair, out) in r.as_chunks_mut::<NL>().0.chunks_mut(2).enumerate() {
+            let zero = [[0.0; LANES]; NL];
+            let (mut c0, mut s0, mut c1, mut s1) = (zero, zero, zero, zero);
+            let wheel = |h: usize| (2 * pair + h) * nk..(2 * pair + h + 1) * nk;
+            // a lone last wheel (odd N_WHEELS) pairs with itself; its second sums are dropped
+            let second = if out.len() == 2 { wheel(1) } else { wheel(0) };
+            let z0 = self.z_re[wheel(0)].iter().zip(&self.z_im[wheel(0)]);
+            let z1 = self.z_re[second.clone()].iter().zip(&self.z_im[second]);
+            for ((((&a0, &b0), (&a1, &b1)), c), s) in z0.zip(z1).zip(cp).zip(sp) {
                 for g in 0..NL {
                     for q in 0..LANES {
-                        ac[g][q] = a.mul_add(c[g][q], ac[g][q]);
-                        as_[g][q] = b.mul_add(s[g][q], as_[g][q]);
+                        c0[g][q] = a0.mul_add(c[g][q], c0[g][q]);
+                        s0[g][q] = b0.mul_add(s[g][q], s0[g][q]);
+                        c1[g][q] = a1.mul_add(c[g][q], c1[g][q]);
+                        s1[g][q] = b1.mul_add(s[g][q], s1[g][q]);
                     }
                 }
             }
-            for g in 0..NL {
-                for q in 0..LANES {
-                    out[g][q] = ac[g][q] - as_[g][q];
+            let (ac, as_) = ([c0, c1], [s0, s1]);
+            for (h, row) in out.iter_mut().enumerate() {
+                for g in 0..NL {
+                    for q in 0..LANES {
+                        row[g][q] = ac[h][g][q] - as_[h][g][q];
+                    }
                 }
             }
         }
