@@ -130,17 +130,17 @@ pub fn run_monte_carlo(
     } else {
         Vec::new()
     };
+    // every block combines the same states: their real basis once, shared
+    let basis = (!states.is_empty()).then(|| stepper.harmonic_basis(&states));
 
     let blocks = run_queued(blocks, |blk| {
         let (first, count, nl) = (blk.first, blk.count, blk.nl);
         let mut input =
             SampledIrregularity::new(sys, omegas, amplitudes, settings.seed, first, count, nl);
-        let st = if states.is_empty() {
-            BlockState::zeros(stepper.n_track(), nl)
-        } else {
+        let st = if let Some(basis) = &basis {
             // r_s = Σ a_k Re(e^{i(φ_ks + Ω_k x_1(0))} e^{iω_k (t − t_j)}): combine unit states
             let lead = sys.wheel_positions(0)[0];
-            stepper.state_from_harmonics(nl, &states, &|col, k| {
+            stepper.state_from_basis(nl, basis, &|col, k| {
                 if col < count {
                     let (l, q) = (col / LANES, col % LANES);
                     let phi = C64::new(input.cos_phi[k * nl + l][q], input.sin_phi[k * nl + l][q]);
@@ -149,6 +149,8 @@ pub fn run_monte_carlo(
                     C64::new(0.0, 0.0)
                 }
             })
+        } else {
+            BlockState::zeros(stepper.n_track(), nl)
         };
         let mut rec = McRecorder {
             n_out,

@@ -1073,18 +1073,22 @@ impl<'s> Stepper<'s> {
     /// Lane state from harmonic unit states: column `c` gets `Re Σ_k coef(c, k) · X_k`.
     ///
     /// As one real matrix product `S = H C` (faer, sequential: we are inside the block loop),
-    /// `H = [Re X_k, −Im X_k]` (state × 2K), `C = [Re coef; Im coef]` (2K × columns): a Monte
-    /// Carlo block combines all frequencies for all its samples at GEMM speed.
+    /// `H = [Re X_k, −Im X_k]` (state × 2K, [`Self::harmonic_basis`]), `C = [Re coef; Im coef]`
+    /// (2K × columns): a Monte Carlo block combines all frequencies for all its samples at GEMM
+    /// speed.
     pub fn state_from_harmonics(
         &self,
         nl: usize,
         states: &[crate::harmonic::HarmonicState],
         coef: &dyn Fn(usize, usize) -> num_complex::Complex64,
     ) -> BlockState {
+        self.state_from_basis(nl, &self.harmonic_basis(states), coef)
+    }
+
+    /// `H = [Re X_k, −Im X_k]`, state × 2K, the basis of [`Self::state_from_basis`]: built once
+    /// per run where all blocks combine the same states (Monte Carlo).
+    pub fn harmonic_basis(&self, states: &[crate::harmonic::HarmonicState]) -> faer::Mat<f64> {
         let nt = self.nt;
-        let n_state = 3 * (N_DOF + nt);
-        let n_cols = nl * LANES;
-        let k2 = 2 * states.len();
         let entry = |h: &crate::harmonic::HarmonicState, r: usize| {
             let (part, i) = (r / (N_DOF + nt), r % (N_DOF + nt));
             let (v, t) = match part {
@@ -1098,14 +1102,26 @@ impl<'s> Stepper<'s> {
                 t[i - N_DOF]
             }
         };
-        let h = faer::Mat::from_fn(n_state, k2, |r, c| {
+        faer::Mat::from_fn(3 * (N_DOF + nt), 2 * states.len(), |r, c| {
             let x = entry(&states[c / 2], r);
             if c % 2 == 0 {
                 x.re
             } else {
                 -x.im
             }
-        });
+        })
+    }
+
+    /// [`Self::state_from_harmonics`] with the basis of the states given.
+    pub fn state_from_basis(
+        &self,
+        nl: usize,
+        h: &faer::Mat<f64>,
+        coef: &dyn Fn(usize, usize) -> num_complex::Complex64,
+    ) -> BlockState {
+        let nt = self.nt;
+        let (n_state, k2) = (h.nrows(), h.ncols());
+        let n_cols = nl * LANES;
         let cm = faer::Mat::from_fn(k2, n_cols, |r, col| {
             let z = coef(col, r / 2);
             if r % 2 == 0 {
@@ -1115,7 +1131,7 @@ impl<'s> Stepper<'s> {
             }
         });
         let mut sm = faer::Mat::<f64>::zeros(n_state, n_cols);
-        faer::linalg::matmul::matmul(&mut sm, faer::Accum::Replace, &h, &cm, 1.0, faer::Par::Seq);
+        faer::linalg::matmul::matmul(&mut sm, faer::Accum::Replace, h, &cm, 1.0, faer::Par::Seq);
         let mut st = BlockState::zeros(nt, nl);
         for col in 0..n_cols {
             let (l, q) = (col / LANES, col % LANES);

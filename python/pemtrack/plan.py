@@ -127,7 +127,8 @@ class RunPlan:
     def monte_carlo_bytes(self, n_samples: int, n_keep: int, block_columns: int) -> int:
         """Memory a Monte Carlo run holds, bytes: kept histories (twice, while assembled), each
         block's sums and exceedance counts until the ordered reduction, and for the steady start
-        one harmonic state (6 complex vectors of the DOFs) per frequency."""
+        one harmonic state per frequency (3 complex vectors of the DOFs) and the real basis the
+        blocks share (the same size again)."""
         from .validation import estimate_track_dofs
 
         n_t, n_out = len(self.time), len(self.outputs)
