@@ -5,7 +5,7 @@ flop count of a step), with ``--peak`` the share of the machine's fp64 peak (mea
 ``cargo bench --bench fma_peak`` in the same session), peak RSS (each run in its own process), and
 the thread speed-up against one thread in the same session; then the measured cost exponents in
 frequencies, track DOFs and time steps (one thread), and the PEM thread scaling beside the paper's
-Table 1 (on a machine with 16 cores: ``--threads 1 2 4 8 16``). Every
+Table 1 (on a machine with 16 cores: ``--threads 1 2 4 6 8 16``). Every
 run is repeated (``--repeat``, interleaved with the others; the small runs of the exponents at
 least 5 times) and its fastest repetition reported, with the spread (slowest / fastest): machines
 are shared and noisy, and other load only ever adds time.
@@ -160,7 +160,7 @@ def print_scaling(pem_rows: list[dict]) -> None:
     print(f"{'threads':>7} {'wall s':>8} {'s/freq':>8} {'speed-up':>8} {'effic.':>6}   "
           f"{'paper s':>8} {'s/freq':>7} {'speed-up':>8}")
     for t in sorted(set(ours) | set(PAPER_TABLE_1)):
-        mine = f"{'':>40}"
+        mine = f"{'':>33}"
         if t in ours:
             w = ours[t]["wall"]
             gain = f"{one['wall'] / w:8.2f} {one['wall'] / w / t:6.2f}" if one else f"{'':>15}"

@@ -170,10 +170,8 @@ impl<'a> SampledIrregularity<'a> {
             let zero = [[0.0; LANES]; NL];
             let (mut c0, mut s0, mut c1, mut s1) = (zero, zero, zero, zero);
             let wheel = |h: usize| (2 * pair + h) * nk..(2 * pair + h + 1) * nk;
-            // a lone last wheel (odd N_WHEELS) pairs with itself; its second sums are dropped
-            let second = if out.len() == 2 { wheel(1) } else { wheel(0) };
             let z0 = self.z_re[wheel(0)].iter().zip(&self.z_im[wheel(0)]);
-            let z1 = self.z_re[second.clone()].iter().zip(&self.z_im[second]);
+            let z1 = self.z_re[wheel(1)].iter().zip(&self.z_im[wheel(1)]);
             for ((((&a0, &b0), (&a1, &b1)), c), s) in z0.zip(z1).zip(cp).zip(sp) {
                 for g in 0..NL {
                     for q in 0..LANES {
@@ -195,6 +193,9 @@ impl<'a> SampledIrregularity<'a> {
         }
     }
 }
+
+// `combine` takes the wheels two at a time
+const _: () = assert!(N_WHEELS.is_multiple_of(2));
 
 impl BlockInput for SampledIrregularity<'_> {
     fn irregularity(&mut self, n: usize, r: &mut [Lane]) {

@@ -38,8 +38,9 @@ use rayon::prelude::*;
 /// Steps between progress reports (and cancellation and divergence checks) of a block.
 const REPORT_EVERY: usize = 32;
 
-/// A contact force above this many times `k_h · max|r|` means the march has diverged (a stable
-/// linear response stays within a dynamic amplification of tens).
+/// A column's contact force above this many times its `k_h · max|r|` (both maxima over the steps
+/// so far) means the march has diverged (a stable linear response stays within a dynamic
+/// amplification of tens).
 const DIVERGENCE_FACTOR: f64 = 1e4;
 
 /// Newmark average-acceleration constants.
@@ -918,7 +919,9 @@ impl<'s> Stepper<'s> {
         progress: &Progress,
     ) -> Result<()> {
         let (nl, nt) = (st.nl, self.nt);
-        let (mut r_max, mut lam_max) = (0.0f64, 0.0f64);
+        // running maxima of |r| and |λ| per column: whether a column diverges must not depend on
+        // the columns it shares a block with (PEM's split depends on the thread count)
+        let (mut r_max, mut lam_max) = ([ZERO_LANE; NL], [ZERO_LANE; NL]);
         let nm = self.newmark;
         let every = self.sys.run.output_every;
         let mut r = vec![ZERO_LANE; N_WHEELS * nl];
@@ -993,7 +996,12 @@ impl<'s> Stepper<'s> {
 
             // contact forces (exact coupling) and the corrections
             input.irregularity(n, &mut r);
-            r_max = r.iter().flatten().fold(r_max, |m, v| m.max(v.abs()));
+            for (k, rk) in r.iter().enumerate() {
+                let m = &mut r_max[k % NL];
+                for q in 0..LANES {
+                    m[q] = m[q].max(rk[q].abs());
+                }
+            }
             for l in 0..nl {
                 let mut g = [ZERO_LANE; N_WHEELS];
                 for j in 0..N_WHEELS {
@@ -1019,7 +1027,9 @@ impl<'s> Stepper<'s> {
                             what: "wheel–rail force".into(),
                         });
                     }
-                    lam_max = acc.iter().fold(lam_max, |m, v| m.max(v.abs()));
+                    for q in 0..LANES {
+                        lam_max[l][q] = lam_max[l][q].max(acc[q].abs());
+                    }
                     lam[j * nl + l] = acc;
                 }
             }
@@ -1058,11 +1068,12 @@ impl<'s> Stepper<'s> {
             if n % REPORT_EVERY == 0 {
                 progress.advance(REPORT_EVERY as u64)?;
                 // a stable linear march keeps |P| within a dynamic amplification of k_h·|r|
-                if lam_max > DIVERGENCE_FACTOR * self.sys.run.hertz_stiffness * r_max {
-                    return Err(CoreError::Diverged {
-                        step: n,
-                        force: lam_max,
-                    });
+                let limit = DIVERGENCE_FACTOR * self.sys.run.hertz_stiffness;
+                let column =
+                    |c: usize| (lam_max[c / LANES][c % LANES], r_max[c / LANES][c % LANES]);
+                if let Some((force, _)) = (0..NL * LANES).map(column).find(|&(f, r)| f > limit * r)
+                {
+                    return Err(CoreError::Diverged { step: n, force });
                 }
             }
         }
@@ -1121,6 +1132,11 @@ impl<'s> Stepper<'s> {
     ) -> BlockState {
         let nt = self.nt;
         let (n_state, k2) = (h.nrows(), h.ncols());
+        debug_assert_eq!(
+            n_state,
+            3 * (N_DOF + nt),
+            "a basis of this stepper's states"
+        );
         let n_cols = nl * LANES;
         let cm = faer::Mat::from_fn(k2, n_cols, |r, col| {
             let z = coef(col, r / 2);

@@ -3,10 +3,10 @@
 //! A block of columns marches through all steps on one thread (its state stays in that core's
 //! L2), so a run's parallelism is its number of blocks. Blocks are handed out one at a time from
 //! a single queue, widest first: a thread that finishes takes the next block, so all threads
-//! stay busy to the end. Block `b`'s result is returned in slot `b` whichever thread ran it, so
-//! results never depend on the thread count or on the order in which blocks finish.
+//! stay busy to the end. Block `b`'s result is returned in slot `b` whichever thread ran it,
+//! never in the order in which blocks finish.
 
-use crate::error::Result;
+use crate::error::{CoreError, Result};
 use crate::scalar::LANES;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -41,12 +41,13 @@ pub fn column_blocks(n_cols: usize, block_columns: usize) -> Vec<ColumnBlock> {
 /// the block they are marched in (PEM: every column is its own frequency's cos or sin part).
 ///
 /// When the full blocks divide evenly over the threads, a narrower last block would run alone
-/// after all of them, with the other threads idle. It is then cut into one-lane blocks (at most
-/// one a thread; two lanes and one with two threads) that run side by side. Per-row costs do not
-/// shrink with the width, so a one-lane block costs about 0.6 of a four-lane one and a two-lane
-/// block about 0.7 (`march_cycles` with `NL=1, 2, 4`): the run ends sooner although it does a
-/// little more work. Otherwise the last block already runs beside the last round of full blocks,
-/// and the split is that of [`column_blocks`].
+/// after all of them, with the other threads idle. It is then cut into `min(lanes, threads)`
+/// near-equal pieces of one or two lanes that run side by side (two lanes on two threads: 1 + 1;
+/// three lanes: 2 + 1 on two threads, 1 + 1 + 1 on three or more). Per-row costs do not shrink
+/// with the width, so a one-lane block costs about 0.6 of a four-lane one and a two-lane block
+/// about 0.7 (`march_cycles` with `NL=1, 2, 4`): the run ends sooner although it does a little
+/// more work. Otherwise the last block already runs beside the last round of full blocks, and
+/// the split is that of [`column_blocks`].
 pub fn balanced_column_blocks(
     n_cols: usize,
     block_columns: usize,
@@ -89,6 +90,8 @@ pub fn run_queued<I: Send, R: Send>(
     let done: Vec<Mutex<Option<Result<R>>>> = (0..n).map(|_| Mutex::new(None)).collect();
     let (next, failed) = (AtomicUsize::new(0), AtomicBool::new(false));
     let worker = || {
+        // a panicking item stops the queue too (rayon::scope re-raises the panic afterwards)
+        let _stop_on_panic = StopOnPanic(&failed);
         while !failed.load(Ordering::Relaxed) {
             let k = next.fetch_add(1, Ordering::Relaxed);
             // each index is handed out once, so each item is taken once
@@ -112,11 +115,23 @@ pub fn run_queued<I: Send, R: Send>(
         match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
             Some(Ok(r)) => out.push(r),
             Some(Err(e)) => return Err(e),
-            // skipped after a failure: the failure comes later in the list
-            None => {}
+            // items are handed out in order and every started one stores its result, so a
+            // skipped item comes after a failed one, whose error was returned above
+            None => return Err(CoreError::Internal("a block neither ran nor failed".into())),
         }
     }
     Ok(out)
+}
+
+/// Sets the flag when dropped during a panic.
+struct StopOnPanic<'a>(&'a AtomicBool);
+
+impl Drop for StopOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
 }
 
 /// Locks a slot; a panic while one was held is reported by `rayon::scope` itself, so a poisoned
@@ -132,7 +147,6 @@ fn take<I>(slot: &Mutex<Option<I>>) -> Option<I> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::error::CoreError;
 
     /// Every column lies in exactly one block, in order, and fits its block's lanes.
     fn assert_partition(blocks: &[ColumnBlock], n_cols: usize) {
@@ -162,13 +176,22 @@ mod tests {
 
     #[test]
     fn balanced_blocks_partition_the_columns_and_never_end_later() {
-        for n_cols in 1..=300 {
-            let plain = column_blocks(n_cols, 32);
-            assert_partition(&plain, n_cols);
-            for threads in 1..=16 {
-                let b = balanced_column_blocks(n_cols, 32, threads);
-                assert_partition(&b, n_cols);
-                assert!(makespan(&b, threads) <= makespan(&plain, threads) + 1e-12);
+        for block_columns in [8, 16, 32] {
+            for n_cols in 1..=300 {
+                let plain = column_blocks(n_cols, block_columns);
+                assert_partition(&plain, n_cols);
+                for threads in 1..=16 {
+                    let b = balanced_column_blocks(n_cols, block_columns, threads);
+                    assert_partition(&b, n_cols);
+                    assert!(makespan(&b, threads) <= makespan(&plain, threads) + 1e-12);
+                    // PEM's cos/sin pairs stay together
+                    if n_cols % 2 == 0 {
+                        assert!(
+                            b.iter().all(|x| x.first % 2 == 0 && x.count % 2 == 0),
+                            "{b:?}"
+                        );
+                    }
+                }
             }
         }
     }
@@ -224,5 +247,40 @@ mod tests {
             Err(e) => assert!(e.to_string().contains('7'), "{e}"),
             Ok(_) => panic!("a failed item must fail the run"),
         }
+    }
+
+    #[test]
+    fn items_after_a_failure_or_a_panic_are_not_started() {
+        // one thread: the queue order is the run order
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
+        let started = AtomicUsize::new(0);
+        let res = pool.install(|| {
+            run_queued((0..10usize).collect(), |i| {
+                started.fetch_add(1, Ordering::Relaxed);
+                if i == 3 {
+                    Err(CoreError::invalid("item", "3"))
+                } else {
+                    Ok(i)
+                }
+            })
+        });
+        assert!(res.is_err());
+        assert_eq!(started.load(Ordering::Relaxed), 4);
+
+        started.store(0, Ordering::Relaxed);
+        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            pool.install(|| {
+                run_queued((0..10usize).collect(), |i| {
+                    started.fetch_add(1, Ordering::Relaxed);
+                    assert!(i != 2, "item 2 panics");
+                    Ok(i)
+                })
+            })
+        }));
+        assert!(caught.is_err(), "the panic reaches the caller");
+        assert_eq!(started.load(Ordering::Relaxed), 3);
     }
 }

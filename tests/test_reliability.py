@@ -136,6 +136,26 @@ def test_a_diverging_march_is_reported_not_returned():
     assert np.abs(flat).max() < 10 * p0  # a pseudo force of ten times the static wheel load is no result
 
 
+def test_whether_a_march_diverges_does_not_depend_on_the_thread_count():
+    # the same under-resolved contact as above with 40 frequencies: 80 columns are split into
+    # 32 + 32 + 16 on one thread and 32 + 32 + 8 + 8 on two; the divergence test is per column
+    case = reduced_case(n_freq=40, f_max=20.0, speed_kmh=350.0, dt=1.2e-4)
+    p = pt.plan(case, outputs=["wheel_rail_force_1"])
+    params = p.core_params(analyses.BLOCK_COLUMNS)
+    params["run.hertz_stiffness"] *= 1000.0
+    amplitudes = np.sqrt(case.irregularity.temporal_psd(p.omega, p.speed))
+
+    def outcome(threads):
+        try:
+            flat = _core.pem(params, [o.core() for o in p.outputs], np.ascontiguousarray(p.omega), amplitudes,
+                             threads, None)
+        except pt.NumericalError as e:
+            return ("error", str(e))
+        return ("result", _bits(flat).tobytes())
+
+    assert outcome(1) == outcome(2)
+
+
 @pytest.mark.filterwarnings("ignore:overflow")
 @pytest.mark.parametrize("method", ["pem", "monte_carlo"])
 def test_overflowing_results_are_reported_not_returned_as_inf(method):
