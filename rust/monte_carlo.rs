@@ -7,7 +7,7 @@
 
 use crate::error::{CoreError, Result};
 use crate::excitation::SampledIrregularity;
-use crate::harmonic::{unit_state, HarmonicState};
+use crate::harmonic::unit_state;
 use crate::newmark::{BlockState, Recorder, Stepper};
 use crate::outputs::OutputRequest;
 use crate::progress::Progress;
@@ -122,16 +122,17 @@ pub fn run_monte_carlo(
     let n_steps = sys.run.n_steps;
     progress.set_total((blocks.len() * n_steps) as u64);
 
-    let states: Vec<HarmonicState> = if sys.run.start == Start::Steady {
-        omegas
+    // every block combines the same harmonic states: their real basis once, shared (the states
+    // themselves are not kept)
+    let basis = if sys.run.start == Start::Steady {
+        let states = omegas
             .par_iter()
             .map(|&w| unit_state(sys, w))
-            .collect::<Result<Vec<_>>>()?
+            .collect::<Result<Vec<_>>>()?;
+        Some(stepper.harmonic_basis(&states))
     } else {
-        Vec::new()
+        None
     };
-    // every block combines the same states: their real basis once, shared
-    let basis = (!states.is_empty()).then(|| stepper.harmonic_basis(&states));
 
     let blocks = run_queued(blocks, |blk| {
         let (first, count, nl) = (blk.first, blk.count, blk.nl);
@@ -165,7 +166,7 @@ pub fn run_monte_carlo(
             exceed_steps: vec![0; count],
             exceed_per_step: vec![0; n_steps + 1],
         };
-        stepper.march(st, states.is_empty(), &mut input, &mut rec, progress)?;
+        stepper.march(st, basis.is_none(), &mut input, &mut rec, progress)?;
         Ok((
             rec.sum,
             rec.sum_sq,

@@ -118,18 +118,28 @@ def test_extreme_valid_inputs_give_an_error_or_finite_results_never_a_silent_nan
         assert np.isfinite(res.sd(name)).all(), name
 
 
-def test_a_diverging_march_is_reported_not_returned():
-    # the validation refuses time steps that under-resolve the contact resonance (this one takes
-    # 1.4 steps a period of a contact 1000 times stiffer than the default); the core, called
-    # directly, shows what it does with such a run
-    case = reduced_case(n_freq=2, f_max=20.0, speed_kmh=350.0, dt=1.2e-4)
+def _stiff_contact(n_freq: int):
+    """A contact 1000 times stiffer than the default, at a time step the validation refuses (1.4 steps
+    a period of its resonance): the case, and the core's PEM on it, called directly, as a function of
+    the thread count."""
+    case = reduced_case(n_freq=n_freq, f_max=20.0, speed_kmh=350.0, dt=1.2e-4)
     p = pt.plan(case, outputs=["wheel_rail_force_1"])
     params = p.core_params(analyses.BLOCK_COLUMNS)
     params["run.hertz_stiffness"] *= 1000.0
     amplitudes = np.sqrt(case.irregularity.temporal_psd(p.omega, p.speed))
+
+    def run(threads: int) -> np.ndarray:
+        return _core.pem(params, [o.core() for o in p.outputs], np.ascontiguousarray(p.omega), amplitudes,
+                         threads, None)
+
+    return case, run
+
+
+def test_a_diverging_march_is_reported_not_returned():
+    # the core, called directly, shows what it does with a run the validation would refuse
+    case, run = _stiff_contact(n_freq=2)
     try:
-        flat = _core.pem(params, [o.core() for o in p.outputs], np.ascontiguousarray(p.omega), amplitudes,
-                         1, None)
+        flat = run(1)
     except pt.NumericalError:
         return
     p0 = case.contact.wheel_load(case.vehicle)
@@ -137,18 +147,13 @@ def test_a_diverging_march_is_reported_not_returned():
 
 
 def test_whether_a_march_diverges_does_not_depend_on_the_thread_count():
-    # the same under-resolved contact as above with 40 frequencies: 80 columns are split into
-    # 32 + 32 + 16 on one thread and 32 + 32 + 8 + 8 on two; the divergence test is per column
-    case = reduced_case(n_freq=40, f_max=20.0, speed_kmh=350.0, dt=1.2e-4)
-    p = pt.plan(case, outputs=["wheel_rail_force_1"])
-    params = p.core_params(analyses.BLOCK_COLUMNS)
-    params["run.hertz_stiffness"] *= 1000.0
-    amplitudes = np.sqrt(case.irregularity.temporal_psd(p.omega, p.speed))
+    # the same contact with 40 frequencies: 80 columns are split into 32 + 32 + 16 on one thread
+    # and 32 + 32 + 8 + 8 on two; the divergence test is per column
+    _, run = _stiff_contact(n_freq=40)
 
     def outcome(threads):
         try:
-            flat = _core.pem(params, [o.core() for o in p.outputs], np.ascontiguousarray(p.omega), amplitudes,
-                             threads, None)
+            flat = run(threads)
         except pt.NumericalError as e:
             return ("error", str(e))
         return ("result", _bits(flat).tobytes())
