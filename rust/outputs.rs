@@ -42,8 +42,9 @@ pub enum OutputRequest {
         quantity: Quantity,
     },
     /// force in the spring of the set called `set` nearest `x` (spring + damper), N,
-    /// compression positive ([`crate::track::TrackModel::nearest_spring`])
-    Spring { set: String, x: f64 },
+    /// compression positive ([`crate::track::TrackModel::nearest_spring`]); with `rate` its
+    /// time derivative, N/s, from the Newmark velocities and accelerations
+    Spring { set: String, x: f64, rate: bool },
 }
 
 /// Where a term reads its value from.
@@ -108,7 +109,7 @@ impl OutputDef {
                     .map(|(dof, c)| (Source::Track { quantity, dof }, c))
                     .collect()
             }
-            OutputRequest::Spring { set, x } => {
+            OutputRequest::Spring { set, x, rate } => {
                 let t = need_track()?;
                 let names = t.layout.spring_names();
                 let index = names.iter().position(|n| n == set).ok_or_else(|| {
@@ -124,65 +125,37 @@ impl OutputDef {
                 let s = t.nearest_spring(index, *x).ok_or_else(|| {
                     CoreError::invalid("outputs", format!("spring set {set:?} has no springs"))
                 })?;
-                spring_terms(s.upper, s.lower, s.stiffness, s.damping)
+                let (lo, hi) = if *rate {
+                    (Quantity::Velocity, Quantity::Acceleration)
+                } else {
+                    (Quantity::Displacement, Quantity::Velocity)
+                };
+                spring_terms(s.upper, s.lower, s.stiffness, s.damping, lo, hi)
             }
         };
         Ok(OutputDef { terms })
     }
 }
 
-/// `k (u_a − u_b) + c (u̇_a − u̇_b)` (`b` absent: the ground, `u_b = 0`).
-fn spring_terms(a: usize, b: Option<usize>, k: f64, c: f64) -> Vec<(Source, f64)> {
-    use Quantity::*;
-    let b = match b {
-        Some(b) => b,
-        None => {
-            return vec![
-                (
-                    Source::Track {
-                        quantity: Displacement,
-                        dof: a,
-                    },
-                    k,
-                ),
-                (
-                    Source::Track {
-                        quantity: Velocity,
-                        dof: a,
-                    },
-                    c,
-                ),
-            ]
-        }
-    };
-    vec![
-        (
-            Source::Track {
-                quantity: Displacement,
-                dof: a,
-            },
-            k,
-        ),
-        (
-            Source::Track {
-                quantity: Displacement,
-                dof: b,
-            },
-            -k,
-        ),
-        (
-            Source::Track {
-                quantity: Velocity,
-                dof: a,
-            },
-            c,
-        ),
-        (
-            Source::Track {
-                quantity: Velocity,
-                dof: b,
-            },
-            -c,
-        ),
-    ]
+/// `k (u_a − u_b) + c (u̇_a − u̇_b)` (`b` absent: the ground, `u_b = 0`) with `u` read as
+/// `lo` and `u̇` as `hi`: displacement and velocity for the force, velocity and acceleration
+/// for its rate.
+fn spring_terms(
+    a: usize,
+    b: Option<usize>,
+    k: f64,
+    c: f64,
+    lo: Quantity,
+    hi: Quantity,
+) -> Vec<(Source, f64)> {
+    let term = |quantity, dof, coef| (Source::Track { quantity, dof }, coef);
+    match b {
+        None => vec![term(lo, a, k), term(hi, a, c)],
+        Some(b) => vec![
+            term(lo, a, k),
+            term(lo, b, -k),
+            term(hi, a, c),
+            term(hi, b, -c),
+        ],
+    }
 }

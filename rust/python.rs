@@ -165,7 +165,11 @@ impl<'a, 'py> FromPyObject<'a, 'py> for OutputRequest {
                 x,
                 quantity: quantity()?,
             }),
-            "spring" => Ok(OutputRequest::Spring { set: part()?, x }),
+            "spring" => Ok(OutputRequest::Spring {
+                set: part()?,
+                x,
+                rate: obj.getattr("quantity")?.extract::<String>()? == "rate",
+            }),
             other => Err(PyValueError::new_err(format!(
                 "outputs: unknown output kind {other:?}"
             ))),

@@ -18,7 +18,7 @@ from .model import Analysis, Case, Contact, Train, Vehicle
 from .plan import DEFAULT_OUTPUTS, available_outputs, plan
 from .receptance import receptance, static_stiffness
 from .results import MonteCarloResult, PemResult
-from .results_io import load_result, save_result
+from .results_io import load_assessment, load_result, save_result
 from .study import study, study_tracks
 from .tracks import (
     BallastedTrack,
@@ -84,4 +84,5 @@ __all__ = [
     "load_case",
     "save_result",
     "load_result",
+    "load_assessment",
 ]

@@ -12,7 +12,14 @@ Besides the stored outputs (:func:`pemtrack.available_outputs`) every function a
   of the car body floor at the distance ``A`` (m, forward positive) from the car body centre,
   ``z_c + A β_c`` (displacements positive downward, pitch nose-down); ``@8.75`` is above the
   front bogie centre of the paper's car. It needs ``car_body_<q>`` and ``car_body_pitch_<q>``.
-* ``<name>_rate``: the time derivative of any output above, in its unit per second.
+* ``car_body_floor_velocity@A``, likewise from ``car_body_velocity`` and
+  ``car_body_pitch_velocity``.
+* ``<name>_rate``: the time derivative of any output above, in its unit per second. It is exact
+  (the Newmark states) wherever the result holds the next derivative: a displacement's rate is
+  the stored ``..._velocity``, a velocity's the stored ``..._acceleration``, a track force's the
+  stored ``<force>_rate`` (``k Δu̇ + c Δü``); otherwise (accelerations, wheel–rail forces, or
+  the derivative not stored) differences on the output grid give it, to the accuracy stated in
+  :func:`pseudo`.
 
 Assumptions, stated where they are used: the responses are zero-mean Gaussian (a linear
 system under a Gaussian irregularity); crossings of high levels are rare events in time
@@ -38,18 +45,26 @@ Result = PemResult | MonteCarloResult
 __all__ = [
     "UNLOADING_RATIOS",
     "WEIGHTINGS",
+    "EN12299_FACTOR",
+    "SPERLING_EXPONENT",
+    "SPERLING_SCALE",
+    "ComfortContribution",
     "ExpectedMaximum",
+    "RideIndex",
     "WeightedRMS",
     "correlation",
     "coherence",
     "comfort_safety_rows",
     "crossing_rate",
+    "en12299_vertical",
+    "exact_rate",
     "exceedance_probability",
     "expected_maximum",
     "floor_point",
     "pseudo",
     "samples",
     "sd",
+    "sperling",
     "spectral_moments",
     "unit",
     "weighted_rms",
@@ -75,11 +90,18 @@ def _check_name(name: Any) -> str:
     return name
 
 
+_FLOOR_QUANTITIES = ("displacement", "velocity", "acceleration")
+
+#: A quantity and the stored output that is its exact time derivative.
+_NEXT = {"_displacement": "_velocity", "_velocity": "_acceleration"}
+
+
 def floor_point(distance: float, quantity: str = "acceleration") -> str:
     """Name of the car body floor point ``distance`` m forward of the car body centre
-    (``quantity``: 'acceleration' or 'displacement'), e.g. ``car_body_floor_acceleration@8.75``."""
-    if quantity not in ("acceleration", "displacement"):
-        raise ValueError(f"quantity: must be 'acceleration' or 'displacement', got {quantity!r}")
+    (``quantity``: 'acceleration', 'velocity' or 'displacement'), e.g.
+    ``car_body_floor_acceleration@8.75``."""
+    if quantity not in _FLOOR_QUANTITIES:
+        raise ValueError(f"quantity: must be one of {_FLOOR_QUANTITIES}, got {quantity!r}")
     if isinstance(distance, bool) or not isinstance(distance, (int, float)) or not math.isfinite(distance):
         raise ValueError(f"distance: must be a finite number of metres, got {distance!r}")
     return f"{_FLOOR}{quantity}@{float(distance):g}"
@@ -87,8 +109,10 @@ def floor_point(distance: float, quantity: str = "acceleration") -> str:
 
 def _floor_parts(res: Result, name: str) -> tuple[str, str, float]:
     head, sep, tail = name[len(_FLOOR) :].partition("@")
-    if head not in ("acceleration", "displacement") or not sep:
-        raise KeyError(f"{name!r}: a floor point is 'car_body_floor_acceleration@A' or '..._displacement@A', A in m")
+    if head not in _FLOOR_QUANTITIES or not sep:
+        raise KeyError(
+            f"{name!r}: a floor point is 'car_body_floor_<q>@A', q one of {_FLOOR_QUANTITIES}, A in m"
+        )
     try:
         a = float(tail)
     except ValueError:
@@ -119,18 +143,54 @@ def _ddt(x: np.ndarray, dt: float) -> np.ndarray:
     return d
 
 
+def _holds(res: Result, name: str) -> bool:
+    """Whether ``res`` holds the histories of ``name`` (PEM: computed; Monte Carlo: kept), a
+    floor point counting when it holds both of its parts."""
+    held = res.outputs if isinstance(res, PemResult) else res.kept
+    if name.startswith(_FLOOR):
+        try:
+            bounce, pitch, _ = _floor_parts(res, name)
+        except KeyError:
+            return False
+        return bounce in held and pitch in held
+    return name in held
+
+
+def exact_rate(res: Result, name: str) -> str | None:
+    """The held output that is exactly the time derivative of ``name`` (from the Newmark
+    velocities and accelerations), or None: ``rail_displacement`` → ``rail_velocity``,
+    ``car_body_floor_velocity@8.75`` → ``car_body_floor_acceleration@8.75``, a track force →
+    its stored ``..._rate``."""
+    _check_result(res)
+    name = _check_name(name)
+    if _holds(res, name + _RATE):
+        return name + _RATE
+    for q, dq in _NEXT.items():
+        if q in name:
+            head, _, tail = name.rpartition(q)
+            if _holds(res, head + dq + tail):
+                return head + dq + tail
+    return None
+
+
 def pseudo(res: PemResult, name: str) -> np.ndarray:
     """Complex pseudo response of a stored or derived output, shape ``(n_time, n_freq)``.
 
-    A rate is ``iω ũ + e^{iωt} D[ũ e^{-iωt}]``: the carrier is differentiated exactly, the
-    envelope (the time variation the moving contact brings) by the differences of ``_ddt``
-    on the output grid, relative error about ``(Ω Δt)⁶/140`` for envelope content at the
-    circular frequency Ω (second order at the first and last two output times).
+    A rate is the held exact derivative where there is one (:func:`exact_rate`); otherwise
+    ``iω ũ + e^{iωt} D[ũ e^{-iωt}]``: the carrier is differentiated exactly, the envelope (the
+    time variation the moving contact brings) by the differences of ``_ddt`` on the output
+    grid, relative error about ``(Ω Δt)⁶/140`` for envelope content at the circular frequency
+    Ω (second order at the first and last two output times).
     """
     if not isinstance(res, PemResult):
         raise TypeError(f"result: must be a PemResult, got {type(res).__name__}")
     name = _check_name(name)
+    if name in res.outputs:
+        return res.pseudo(name)
     if name.endswith(_RATE):
+        exact = exact_rate(res, name[: -len(_RATE)])
+        if exact is not None:
+            return pseudo(res, exact)
         base = pseudo(res, name[: -len(_RATE)])
         dt = _dt_out(res)
         e = np.exp(-1j * np.outer(res.time, res.omega))
@@ -145,12 +205,18 @@ def pseudo(res: PemResult, name: str) -> np.ndarray:
 
 def samples(res: MonteCarloResult, name: str) -> np.ndarray:
     """Monte Carlo sample histories of a stored or derived output, shape ``(n_time, n_samples)``;
-    a rate by the differences of ``_ddt`` (relative error about ``(ω Δt)⁶/140`` at ω, 0.05 % at
-    100 Hz with the default 1 ms output step)."""
+    a rate is the kept exact derivative where there is one (:func:`exact_rate`), otherwise the
+    differences of ``_ddt`` (relative error about ``(ω Δt)⁶/140`` at ω, 0.05 % at 100 Hz with
+    the default 1 ms output step)."""
     if not isinstance(res, MonteCarloResult):
         raise TypeError(f"result: must be a MonteCarloResult, got {type(res).__name__}")
     name = _check_name(name)
+    if name in res.kept:
+        return res.samples(name)
     if name.endswith(_RATE):
+        exact = exact_rate(res, name[: -len(_RATE)])
+        if exact is not None:
+            return samples(res, exact)
         return _ddt(samples(res, name[: -len(_RATE)]), _dt_out(res))
     if name.startswith(_FLOOR):
         bounce, pitch, a = _floor_parts(res, name)
@@ -163,8 +229,11 @@ def unit(res: Result, name: str) -> str:
     """SI unit of a stored or derived output."""
     _check_result(res)
     name = _check_name(name)
+    if name in res.outputs:
+        return res.unit(name)
     if name.endswith(_RATE):
-        return f"{unit(res, name[: -len(_RATE)])}/s"
+        exact = exact_rate(res, name[: -len(_RATE)])
+        return unit(res, exact) if exact is not None else f"{unit(res, name[: -len(_RATE)])}/s"
     if name.startswith(_FLOOR):
         return res.unit(_floor_parts(res, name)[0])
     return res.unit(name)
@@ -174,7 +243,7 @@ def _var(res: Result, name: str) -> np.ndarray:
     if isinstance(res, PemResult):
         v: np.ndarray = (np.abs(pseudo(res, name)) ** 2).sum(axis=1) * res.plan.d_omega
         return v
-    if not name.endswith(_RATE) and not name.startswith(_FLOOR) and name not in res.kept:
+    if name in res.outputs and name not in res.kept:
         return res.sd(name) ** 2
     s = samples(res, name)
     out: np.ndarray = np.mean(s * s, axis=1)
@@ -270,45 +339,79 @@ class _Weighting:
     k: float
     source: str
 
+    def zpk(self) -> tuple[np.ndarray, np.ndarray, float]:
+        w = {k: 2 * math.pi * getattr(self, k) for k in ("f1", "f2", "f3", "f4", "f5", "f6")}
+        q1 = 1 / math.sqrt(2)
+        # H_h = s²/(s² + ω1 s/Q1 + ω1²); H_l = ω2²/(s² + ω2 s/Q1 + ω2²);
+        # H_t = (ω4²/ω3)(s + ω3)/(s² + ω4 s/Q4 + ω4²); H_s = (s² + ω5 s/Q5 + ω5²)/(s² + ω6 s/Q6 + ω6²)
+        zeros = np.concatenate([[0.0, 0.0, -w["f3"]], np.roots([1, w["f5"] / self.q5, w["f5"] ** 2])])
+        poles = np.concatenate(
+            [
+                np.roots([1, w["f1"] / q1, w["f1"] ** 2]),
+                np.roots([1, w["f2"] / q1, w["f2"] ** 2]),
+                np.roots([1, w["f4"] / self.q4, w["f4"] ** 2]),
+                np.roots([1, w["f6"] / self.q6, w["f6"] ** 2]),
+            ]
+        )
+        gain = self.k * w["f2"] ** 2 * w["f4"] ** 2 / w["f3"]
+        return zeros.astype(complex), poles.astype(complex), float(gain)
 
-#: The weightings, from ISO 8041 (human vibration instrumentation), table of the parameters of the
-#: frequency weightings, which restates ISO 2631-1:1997 Table A.1 (Wk) and ISO 2631-4:2001 Table A.1
-#: (Wb, also EN 12299's vertical weighting), Q1 = Q2 = 1/√2 exactly.
-WEIGHTINGS: dict[str, _Weighting] = {
+
+@dataclass(frozen=True)
+class _RationalWeighting:
+    """A weighting given as a rational function of ``p = s/(2π)`` (so that ``p = jf``, f in
+    Hz): ``W = Σ n_i p^i / Σ d_i p^i``, coefficients in ascending powers."""
+
+    numerator: tuple[float, ...]
+    denominator: tuple[float, ...]
+    source: str
+
+    def zpk(self) -> tuple[np.ndarray, np.ndarray, float]:
+        scale = 2 * math.pi
+        num = [c / scale**i for i, c in enumerate(self.numerator)][::-1]
+        den = [c / scale**i for i, c in enumerate(self.denominator)][::-1]
+        num = np.trim_zeros(np.asarray(num), "f")
+        zeros, poles = np.roots(num), np.roots(den)
+        gain = num[0] / den[0]
+        return zeros.astype(complex), poles.astype(complex), float(gain)
+
+
+#: The weightings. ISO ones with the parameters of ISO 8041 (human vibration instrumentation),
+#: table of the parameters of the frequency weightings, which restates ISO 2631-1:1997 Table A.1
+#: (Wk) and ISO 2631-4:2001 Table A.1 (Wb), Q1 = Q2 = 1/√2 exactly. ``Wb_en12299``: EN 12299's
+#: own Wb parameters (those of BS 6841:1987's Wb; docs/assess.md says how they were checked).
+#: ``Bs``: Sperling's vertical weighting, the filter that turns a weighted RMS into the ride index
+#: ``Wz`` (Förstberg 2000; see :func:`sperling`).
+WEIGHTINGS: dict[str, _Weighting | _RationalWeighting] = {
     "Wk": _Weighting(0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91, 1.0, "ISO 2631-1:1997, vertical, seated"),
-    "Wb": _Weighting(0.4, 100.0, 16.0, 16.0, 0.55, 2.5, 0.9, 4.0, 0.95, 1.024, "ISO 2631-4:2001 / EN 12299, vertical"),
+    "Wb": _Weighting(0.4, 100.0, 16.0, 16.0, 0.55, 2.5, 0.9, 4.0, 0.95, 1.024, "ISO 2631-4:2001, vertical"),
+    # EN 12299 writes the step as K (s²/ω5² + s/(Q5 ω5) + 1)/(s²/ω6² + s/(Q6 ω6) + 1), K = 0.4:
+    # the same filter as the form above with k = 0.4 (f6/f5)² = 1.024
+    "Wb_en12299": _Weighting(0.4, 100.0, 16.0, 16.0, 0.63, 2.5, 0.8, 4.0, 0.8, 1.024, "EN 12299:2009, vertical"),
+    # B_s(f) = 0.588 sqrt[(1.911 f² + (0.25 f²)²) / ((1 − 0.277 f²)² + (1.563 f − 0.0368 f³)²)]
+    "Bs": _RationalWeighting(
+        (0.0, 0.588 * math.sqrt(1.911), 0.588 * 0.25),
+        (1.0, 1.563, 0.277, 0.0368),
+        "Sperling's vertical weighting B_s (Förstberg 2000)",
+    ),
 }
 
 
-def _weighting_params(name: str) -> _Weighting:
-    if name not in WEIGHTINGS:
+def _weighting_params(name: str) -> _Weighting | _RationalWeighting:
+    if not isinstance(name, str) or name not in WEIGHTINGS:
         raise ValueError(f"weighting: must be one of {sorted(WEIGHTINGS)}, got {name!r}")
     return WEIGHTINGS[name]
 
 
 def _analog_zpk(name: str) -> tuple[np.ndarray, np.ndarray, float]:
     """Zeros, poles (rad/s) and gain of the weighting's analog transfer function ``W(s)``."""
-    p = _weighting_params(name)
-    w = {k: 2 * math.pi * getattr(p, k) for k in ("f1", "f2", "f3", "f4", "f5", "f6")}
-    q1 = 1 / math.sqrt(2)
-    # H_h = s²/(s² + ω1 s/Q1 + ω1²); H_l = ω2²/(s² + ω2 s/Q1 + ω2²);
-    # H_t = (ω4²/ω3)(s + ω3)/(s² + ω4 s/Q4 + ω4²); H_s = (s² + ω5 s/Q5 + ω5²)/(s² + ω6 s/Q6 + ω6²)
-    zeros = np.concatenate([[0.0, 0.0, -w["f3"]], np.roots([1, w["f5"] / p.q5, w["f5"] ** 2])])
-    poles = np.concatenate(
-        [
-            np.roots([1, w["f1"] / q1, w["f1"] ** 2]),
-            np.roots([1, w["f2"] / q1, w["f2"] ** 2]),
-            np.roots([1, w["f4"] / p.q4, w["f4"] ** 2]),
-            np.roots([1, w["f6"] / p.q6, w["f6"] ** 2]),
-        ]
-    )
-    gain = p.k * w["f2"] ** 2 * w["f4"] ** 2 / w["f3"]
-    return zeros.astype(complex), poles.astype(complex), float(gain)
+    return _weighting_params(name).zpk()
 
 
 def weighting(name: str, frequency: np.ndarray | float) -> np.ndarray:
-    """Modulus ``|W(f)|`` of the weighting ``name`` ('Wk' or 'Wb') at ``frequency`` (Hz, > 0),
-    from the analog definition (ISO 2631-1:1997 Annex A; parameters as in ISO 8041)."""
+    """Modulus ``|W(f)|`` of the weighting ``name`` (one of :data:`WEIGHTINGS`) at ``frequency``
+    (Hz, > 0), from the analog definition (ISO 2631-1:1997 Annex A; parameters as in ISO 8041;
+    ``Bs`` as in :func:`sperling`)."""
     f = np.asarray(frequency, dtype=float)
     if not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise ValueError("frequency: must be finite and > 0 Hz")
@@ -359,9 +462,35 @@ class WeightedRMS:
     sampling_error: float = 0.0
 
 
+def _weighted_square(res: Result, name: str, weighting: str, method: str | None) -> np.ndarray:
+    """The weighted acceleration squared: from PEM its mean square ``a_w²(t)``, shape
+    ``(n_time,)``; from Monte Carlo each filtered sample squared, ``(n_time, n_samples)``."""
+    _check_result(res)
+    name = _check_name(name)
+    _weighting_params(weighting)
+    if not unit(res, name).startswith("m/s²"):
+        raise ValueError(f"name: a weighted RMS needs an acceleration in m/s², {name!r} is in {unit(res, name)}")
+    if method is None:
+        method = "frequency" if isinstance(res, PemResult) else "time"
+    if method not in ("frequency", "time"):
+        raise ValueError(f"method: must be 'frequency' or 'time', got {method!r}")
+    if isinstance(res, PemResult):
+        u = pseudo(res, name)
+        if method == "frequency":
+            v: np.ndarray = (np.abs(u) ** 2 * weighting_sq(weighting, res.frequency)).sum(axis=1) * res.plan.d_omega
+        else:
+            v = (np.abs(_filter(weighting, u, _dt_out(res))) ** 2).sum(axis=1) * res.plan.d_omega
+        return v
+    if method != "time":
+        raise ValueError("method: a Monte Carlo result is weighted in the time domain, method='time'")
+    y = _filter(weighting, samples(res, name), _dt_out(res))
+    out: np.ndarray = y * y
+    return out
+
+
 def weighted_rms(res: Result, name: str, weighting: str = "Wk", method: str | None = None) -> WeightedRMS:
-    """Frequency-weighted RMS ``a_w(t)`` of an acceleration output (m/s²), ISO 2631-1 'Wk' or
-    ISO 2631-4 / EN 12299 'Wb'.
+    """Frequency-weighted RMS ``a_w(t)`` of an acceleration output (m/s²), ISO 2631-1 'Wk',
+    ISO 2631-4 'Wb', EN 12299's 'Wb_en12299' or Sperling's 'Bs' (:data:`WEIGHTINGS`).
 
     From PEM with ``method='frequency'`` (the default): ``a_w²(t) = Σ_k |W(f_k)|² S(ω_k, t) Δω``
     with the analog ``|W|`` — the weighting filter in its steady state, as for a stationary
@@ -372,30 +501,99 @@ def weighted_rms(res: Result, name: str, weighting: str = "Wk", method: str | No
 
     The window value is ``sqrt(mean of a_w² over the observation window)``.
     """
-    _check_result(res)
-    name = _check_name(name)
-    _weighting_params(weighting)
-    if not unit(res, name).startswith("m/s²"):
-        raise ValueError(f"name: weighted_rms needs an acceleration in m/s², {name!r} is in {unit(res, name)}")
-    if method is None:
-        method = "frequency" if isinstance(res, PemResult) else "time"
-    if method not in ("frequency", "time"):
-        raise ValueError(f"method: must be 'frequency' or 'time', got {method!r}")
+    sq = _weighted_square(res, name, weighting, method)
     w = res.window
-    if isinstance(res, PemResult):
-        u = pseudo(res, name)
-        if method == "frequency":
-            v = (np.abs(u) ** 2 * weighting_sq(weighting, res.frequency)).sum(axis=1) * res.plan.d_omega
-        else:
-            v = (np.abs(_filter(weighting, u, _dt_out(res))) ** 2).sum(axis=1) * res.plan.d_omega
-        return WeightedRMS(weighting, np.sqrt(v), float(np.sqrt(v[w].mean())))
-    if method != "time":
-        raise ValueError("method: a Monte Carlo result is weighted in the time domain, method='time'")
-    y = _filter(weighting, samples(res, name), _dt_out(res))
-    per_sample = (y[w] ** 2).mean(axis=0)
+    if sq.ndim == 1:
+        return WeightedRMS(weighting, np.sqrt(sq), float(np.sqrt(sq[w].mean())))
+    per_sample = sq[w].mean(axis=0)
     win = float(np.sqrt(per_sample.mean()))
     err = float(per_sample.std(ddof=1) / np.sqrt(len(per_sample)) / (2 * win)) if len(per_sample) > 1 else math.nan
-    return WeightedRMS(weighting, np.sqrt((y * y).mean(axis=1)), win, err)
+    return WeightedRMS(weighting, np.sqrt(sq.mean(axis=1)), win, err)
+
+
+#: Sperling's ride index from the ``Bs``-weighted RMS ``a_B`` (m/s²): ``Wz = (2·10⁴ a_B²)^0.15``,
+#: i.e. ``4.42 a_B^0.3`` — the factor 2 turns the mean square into the squared amplitude of
+#: Sperling's harmonic formula, 10⁴ turns m/s² into cm/s².
+SPERLING_EXPONENT = 0.15
+SPERLING_SCALE = 2e4
+
+
+@dataclass(frozen=True)
+class RideIndex:
+    """Sperling's ride index ``Wz``: ``value`` along the run (shape ``(n_time,)``), ``window``
+    from the window's ``a_B``, ``sampling_error`` its Monte Carlo standard error (0 for PEM)."""
+
+    value: np.ndarray
+    window: float
+    sampling_error: float = 0.0
+
+
+def sperling(res: Result, name: str, method: str | None = None) -> RideIndex:
+    """Sperling's ride index ``Wz`` (vertical) of an acceleration output, usually a car body
+    floor point (:func:`floor_point`).
+
+    Form: Sperling's index of a harmonic of amplitude ``A`` (cm/s²) at ``f`` (Hz) is
+    ``Wz = 0.896 (A³ F(f) / f)^0.1`` with the frequency correction ``F`` (Sperling & Betzhold
+    1956; Garg & Dukkipati 1984, §12); for a random response it is computed, as Förstberg (2000)
+    gives it, from the RMS ``a_B`` of the acceleration weighted by
+    ``B_s(f) = 0.588 sqrt[(1.911 f² + (0.25 f²)²) / ((1 − 0.277 f²)² + (1.563 f − 0.0368 f³)²)]``:
+    ``Wz = (2·10⁴ a_B²)^0.15 = 4.42 a_B^0.3`` (a_B in m/s²). For one harmonic the two agree
+    within 5.2 % over 0.5–20 Hz (the fit of ``B_s`` to ``(F/f)^(1/3)``; tests/test_assess.py).
+
+    Sperling's scale: 1 very good, 2 good, 3 satisfactory, 4 acceptable for running, 4.5 not
+    acceptable for running, 5 dangerous. ``method`` as in :func:`weighted_rms`.
+    """
+    a = weighted_rms(res, name, "Bs", method)
+    index = (SPERLING_SCALE * a.value**2) ** SPERLING_EXPONENT
+    window = (SPERLING_SCALE * a.window**2) ** SPERLING_EXPONENT
+    # Wz ∝ a_B^0.3: a relative error e of a_B is 0.3 e of Wz
+    err = 2 * SPERLING_EXPONENT * window * a.sampling_error / a.window if a.window > 0 else 0.0
+    return RideIndex(index, float(window), float(err))
+
+
+#: EN 12299's factor of the mean comfort index ``N_MV = 6 sqrt(a_XP95² + a_YP95² + a_ZP95²)``.
+EN12299_FACTOR = 6.0
+
+
+@dataclass(frozen=True)
+class ComfortContribution:
+    """EN 12299's vertical contribution to the mean comfort index, ``value = 6 a_ZP95`` (the
+    index is dimensionless; ``a_zp95`` in m/s²), from ``intervals`` intervals of ``interval`` s
+    (``short``: the window is shorter than one interval, which is then the window)."""
+
+    value: float
+    a_zp95: float
+    interval: float
+    intervals: int
+    short: bool
+
+
+def en12299_vertical(res: Result, name: str, interval: float = 5.0) -> ComfortContribution:
+    """The vertical contribution ``6 a_ZP95`` to EN 12299's mean comfort index (standard method)
+    ``N_MV = 6 sqrt(a_XP95^Wd² + a_YP95^Wd² + a_ZP95^Wb²)``, ``a_ZP95`` the 95th percentile of
+    the RMS values of the Wb-weighted (``Wb_en12299``) vertical floor acceleration over
+    consecutive ``interval``-second intervals (5 s in the standard, over a 5-minute record).
+
+    Only the vertical part: the longitudinal and lateral accelerations (Wd-weighted) need a model
+    with lateral and longitudinal motion, which this package does not have, so ``N_MV`` itself is
+    not computed. The intervals tile the observation window from its start; a window shorter than
+    one interval is taken as one (``short=True``), so the value is then the window's Wb RMS times
+    6, and a run long enough for 60 intervals is what the standard means. From PEM an interval's
+    RMS is ``sqrt`` of the expected mean square over it: the scatter of single rides' interval
+    values about it, which the 95th percentile also reflects, is not in it (for a stationary ride
+    the PEM value is ``6 a_w``). From Monte Carlo every sample's intervals enter the percentile.
+    """
+    if isinstance(interval, bool) or not isinstance(interval, (int, float)) or not interval > 0:
+        raise ValueError(f"interval: must be a number of seconds > 0, got {interval!r}")
+    sq = _weighted_square(res, name, "Wb_en12299", None)
+    w = np.flatnonzero(res.window)
+    n_per = max(1, int(round(float(interval) / _dt_out(res))))
+    short = len(w) < n_per
+    n_int = 1 if short else len(w) // n_per
+    n_per = len(w) if short else n_per
+    blocks = sq[w[: n_int * n_per]].reshape(n_int, n_per, *sq.shape[1:]).mean(axis=1)
+    a95 = float(np.percentile(np.sqrt(blocks), 95))
+    return ComfortContribution(EN12299_FACTOR * a95, a95, float(interval), n_int, bool(short))
 
 
 def weighting_sq(name: str, frequency: np.ndarray) -> np.ndarray:
@@ -689,7 +887,8 @@ UNLOADING_RATIOS = (0.6, 0.8)
 
 def comfort_safety_rows(res: Result) -> list[dict[str, Any]]:
     """The comfort and safety table of a run, as rows ``{"quantity", "value", "unit"}``: Wk and Wb
-    weighted RMS (window values) on the car body floor above each bogie centre and at the centre,
+    weighted RMS (window values), Sperling's Wz and EN 12299's vertical contribution ``6 a_ZP95``
+    on the car body floor above each bogie centre and at the centre,
     the expected maximum and 99 % fractile of each wheel–rail force, and the probability of
     each wheel's unloading beyond :data:`UNLOADING_RATIOS`; what the result's outputs (or, for
     Monte Carlo, kept samples) allow."""
@@ -699,9 +898,13 @@ def comfort_safety_rows(res: Result) -> list[dict[str, Any]]:
     if {"car_body_acceleration", "car_body_pitch_acceleration"} <= have:
         lc = cars_of(res.case.vehicle)[0].bogie_centre_distance / 2  # car 1's floor (a train's first car)
         for a in (lc, 0.0, -lc):
+            point = floor_point(a)
             for wname in ("Wk", "Wb"):
-                v = weighted_rms(res, floor_point(a), wname).window
+                v = weighted_rms(res, point, wname).window
                 rows.append({"quantity": f"{wname} RMS, floor @ {a:+g} m", "value": v, "unit": "m/s²"})
+            rows.append({"quantity": f"Wz (Sperling), floor @ {a:+g} m", "value": sperling(res, point).window, "unit": "-"})
+            en = en12299_vertical(res, point)
+            rows.append({"quantity": f"EN 12299 6·a_ZP95, floor @ {a:+g} m", "value": en.value, "unit": "-"})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for j in range(1, len(res.case.contact.wheel_loads(res.case.vehicle)) + 1):

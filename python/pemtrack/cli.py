@@ -184,7 +184,8 @@ def _run_into(args: argparse.Namespace, case: Case, out: str) -> None:
         _say(f"PEM: {len(res.frequency)} frequencies x {res.plan.n_steps} steps in {res.wall_time:.2f} s")
         summary = format_summary(res)
         _say(summary)
-        summary += "\n\n" + _comfort_safety(res)
+        assessment, text = _comfort_safety(res)
+        summary += "\n\n" + text
         mc = None
         if args.mc:
             mc = run_monte_carlo(
@@ -203,7 +204,14 @@ def _run_into(args: argparse.Namespace, case: Case, out: str) -> None:
     save_case(case, os.path.join(out, "case.toml"))
     with open(os.path.join(out, "summary.txt"), "w", encoding="utf-8") as fh:
         fh.write(summary + "\n")
-    ok = _try_optional("results file", results_io.save_result, res, os.path.join(out, "pem.nc"), pseudo=args.pseudo)
+    ok = _try_optional(
+        "results file",
+        results_io.save_result,
+        res,
+        os.path.join(out, "pem.nc"),
+        pseudo=args.pseudo,
+        assessment=assessment,
+    )
     if mc is not None:
         ok &= _try_optional("results file", results_io.save_result, mc, os.path.join(out, "monte_carlo.nc"))
     if not args.no_figures:
@@ -215,19 +223,20 @@ def _run_into(args: argparse.Namespace, case: Case, out: str) -> None:
         raise _Failed("some outputs were not written (see above)")
 
 
-def _comfort_safety(res: Any) -> str:
-    """Prints the comfort and safety table of a PEM result (pemtrack.assess) and returns it."""
+def _comfort_safety(res: Any) -> tuple[list[dict[str, Any]], str]:
+    """Prints the comfort and safety table of a PEM result (pemtrack.assess) and returns its
+    rows and text."""
     from . import assess
     from .report import format_table
 
     rows = assess.comfort_safety_rows(res)
     text = format_table(
-        [("quantity", "quantity", "<26"), ("value", "value", "11.4g"), ("unit", "unit", "<5")],
+        [("quantity", "quantity", "<33"), ("value", "value", "11.4g"), ("unit", "unit", "<5")],
         rows,
         title=["Comfort and safety over the observation window (pemtrack.assess, docs/assess.md)"],
     )
     _say(text)
-    return text
+    return rows, text
 
 
 def _cmd_receptance(args: argparse.Namespace) -> int:

@@ -35,8 +35,10 @@ VEHICLE_OUTPUTS = {
     **{f"wheelset_{j + 1}": 6 + j for j in range(4)},
 }
 
-_UNITS = {"displacement": "m", "acceleration": "m/s²"}
-_PITCH_UNITS = {"displacement": "rad", "acceleration": "rad/s²"}
+#: The quantities of a vehicle DOF or a track layer; the velocity (the Newmark state) is the
+#: exact rate of the displacement (:mod:`pemtrack.assess`).
+_UNITS = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s²"}
+_PITCH_UNITS = {"displacement": "rad", "velocity": "rad/s", "acceleration": "rad/s²"}
 
 #: Vehicle outputs computed when none are asked for: the wheel–rail forces and accelerations,
 #: then displacements (the track's layers and forces are added after each group).
@@ -73,6 +75,8 @@ class OutputSpec:
     unit: str
     #: ``contact``, ``vehicle``, ``layer`` (a track layer's deflection) or ``spring`` (a force)
     kind: str
+    #: ``displacement``, ``velocity`` or ``acceleration``; for a spring ``""`` (the force) or
+    #: ``rate`` (its time derivative)
     quantity: str
     index: int = 0
     x: float = 0.0
@@ -108,6 +112,9 @@ def available_outputs(case: Case) -> dict[str, OutputSpec]:
                     out[n] = OutputSpec(n, u, "layer", q, 0, float(x), layer)
             for name, springs in case.track.force_outputs.items():
                 out[name + suffix] = OutputSpec(name + suffix, "N", "spring", "", 0, float(x), springs)
+                # the force's rate from the Newmark velocities and accelerations
+                rate = f"{name}{suffix}_rate"
+                out[rate] = OutputSpec(rate, "N/s", "spring", "rate", 0, float(x), springs)
     return out
 
 

@@ -333,30 +333,39 @@ def comfort_safety_figure(
     force: str = "wheel_rail_force_1",
 ) -> Any:
     """Ride comfort and running safety of a run (:mod:`pemtrack.assess`): the Wk and Wb weighted
-    RMS along the run on the car body floor above each bogie centre and at the centre (left), and
-    the probability that ``|force|`` exceeds a level in the observation window against the level
+    RMS along the run on the car body floor above each bogie centre and at the centre (left),
+    Sperling's ride index Wz at the same points (middle), and the probability that ``|force|`` exceeds a level in the observation window against the level
     (right; PEM as a curve, Monte Carlo, where its samples of ``force`` were kept, as points with
     binomial standard errors)."""
     from . import assess
 
     plt = _plt()
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.0), layout="constrained")
+    fig, (left, middle, right) = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained")
     x, xlabel = _x_axis(res, "position")
     half = cars_of(res.case.vehicle)[0].bogie_centre_distance / 2  # car 1 (a train's first car)
-    peak = 0.0
+    peak, peak_wz = 0.0, 0.0
+    lo, hi = _window(res, "position")
     for i, (a, where) in enumerate(((half, "front bogie"), (0.0, "centre"), (-half, "rear bogie"))):
+        point = assess.floor_point(a)
         for wname, style in (("Wk", "-"), ("Wb", "--")):
-            v = assess.weighted_rms(res, assess.floor_point(a), wname).value
+            v = assess.weighted_rms(res, point, wname).value
             peak = max(peak, float(np.nanmax(v)))
             left.plot(x, v, style, color=f"C{i}", lw=1.1, label=f"{wname}, floor above {where} ({a:+g} m)")
-    lo, hi = _window(res, "position")
-    left.axvspan(lo, hi, color="0.9", zorder=0)
+        wz = assess.sperling(res, point)
+        peak_wz = max(peak_wz, float(np.nanmax(wz.value)))
+        middle.plot(x, wz.value, color=f"C{i}", lw=1.1, label=f"above {where} ({a:+g} m): window {wz.window:.2f}")
+    for ax in (left, middle):
+        ax.axvspan(lo, hi, color="0.9", zorder=0)
+        ax.set_xlabel(xlabel)
+        _plain(ax)
     left.set_ylim(0, 1.1 * peak if peak > 0 else 1)
-    left.set_xlabel(xlabel)
     left.set_ylabel("weighted RMS acceleration [m/s²]")
-    left.set_title("Ride comfort: frequency-weighted RMS (grey: observation window)", fontsize=10)
+    left.set_title("Ride comfort: frequency-weighted RMS (grey: window)", fontsize=10)
     left.legend(fontsize=7, loc="lower right")
-    _plain(left)
+    middle.set_ylim(0, 1.15 * peak_wz if peak_wz > 0 else 1)
+    middle.set_ylabel("Sperling's ride index Wz [-]")
+    middle.set_title("Ride comfort: Sperling's Wz, car body floor (grey: window)", fontsize=10)
+    middle.legend(fontsize=7, loc="lower right")
     sigma = float(res.sd(force)[res.window].max())
     levels = np.linspace(1.0, 4.5, 36) * sigma
     factor, unit = scaled_unit(float(levels[-1]), res.unit(force))

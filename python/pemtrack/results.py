@@ -43,8 +43,10 @@ def describe_output(spec: OutputSpec) -> str:
         words = _BODIES.get(body, body.replace("_", " "))
         car = spec.name.partition("@car")[2]
         return f"{words} {spec.quantity}" + (f", car {car}" if car else "")
+    name = name.removesuffix("_rate")
     what = {"pad_force": "rail pad force", "cam_force": "CAM force"}.get(name, name.replace("_", " "))
-    return f"{what} at x = {spec.x:g} m"
+    rate = " rate" if spec.quantity == "rate" else ""
+    return f"{what}{rate} at x = {spec.x:g} m"
 
 
 class SummaryTable(list[dict[str, Any]]):

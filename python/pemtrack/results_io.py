@@ -45,7 +45,7 @@ import signal
 import tempfile
 import threading
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -56,7 +56,15 @@ from .model import Case
 from .plan import RunPlan, plan_validated
 from .results import MonteCarloResult, PemResult
 
-__all__ = ["FORMAT_VERSION", "ResultFileError", "load_result", "save_result", "variable_name", "udunits"]
+__all__ = [
+    "FORMAT_VERSION",
+    "ResultFileError",
+    "load_assessment",
+    "load_result",
+    "save_result",
+    "variable_name",
+    "udunits",
+]
 
 #: Version of the file layout, stored as the ``pemtrack_format`` attribute.
 FORMAT_VERSION = 2
@@ -71,8 +79,26 @@ _REFERENCE = (
 )
 
 #: The pemtrack units and their UDUNITS spelling.
-_UDUNITS = {"N": "N", "m": "m", "m/s²": "m s-2", "rad": "rad", "rad/s²": "rad s-2"}
-_SQUARED = {"N": "N2", "m": "m2", "m s-2": "m2 s-4", "rad": "rad2", "rad s-2": "rad2 s-4"}
+_UDUNITS = {
+    "N": "N",
+    "N/s": "N s-1",
+    "m": "m",
+    "m/s": "m s-1",
+    "m/s²": "m s-2",
+    "rad": "rad",
+    "rad/s": "rad s-1",
+    "rad/s²": "rad s-2",
+}
+_SQUARED = {
+    "N": "N2",
+    "N s-1": "N2 s-2",
+    "m": "m2",
+    "m s-1": "m2 s-2",
+    "m s-2": "m2 s-4",
+    "rad": "rad2",
+    "rad s-1": "rad2 s-2",
+    "rad s-2": "rad2 s-4",
+}
 
 
 class ResultFileError(ValueError):
@@ -320,18 +346,47 @@ def _sigint_deferred() -> Iterator[None]:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+def _assessment_rows(rows: Sequence[Mapping[str, Any]] | None) -> tuple[list[str], np.ndarray, list[str]] | None:
+    """``(quantities, values, units)`` of assessment rows, checked."""
+    if rows is None:
+        return None
+    if isinstance(rows, (str, bytes, Mapping)) or not isinstance(rows, Sequence):
+        raise TypeError(f"assessment: must be a sequence of rows {{'quantity', 'value', 'unit'}}, got {type(rows).__name__}")
+    quantities, values, units = [], [], []
+    for i, row in enumerate(rows):
+        if not isinstance(row, Mapping) or not {"quantity", "value", "unit"} <= set(row):
+            raise TypeError(f"assessment[{i}]: must be a mapping with 'quantity', 'value' and 'unit', got {row!r}")
+        value = row["value"]
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise TypeError(f"assessment[{i}].value: must be a number, got {value!r}")
+        if not np.isfinite(value):
+            raise ValueError(f"assessment[{i}].value: must be finite, got {value!r} for {row['quantity']!r}")
+        quantities.append(str(row["quantity"]))
+        values.append(float(value))
+        units.append(str(row["unit"]))
+    return quantities, np.asarray(values, dtype=float), units
+
+
+def _digest_assessment(h: Any, quantities: list[str], values: np.ndarray, units: list[str]) -> None:
+    h.update("\n".join(quantities).encode() + b"\0" + "\n".join(units).encode())
+    _digest(h, "assessment_value", values)
+
+
 def save_result(
     res: PemResult | MonteCarloResult,
     path: str | os.PathLike[str],
     *,
     pseudo: bool = False,
     complevel: int = 4,
+    assessment: Sequence[Mapping[str, Any]] | None = None,
 ) -> None:
     """Writes ``res`` to a NetCDF-4 file at ``path`` (layout in :mod:`pemtrack.results_io`).
 
     ``pseudo``: PEM only, also store the complex pseudo response in float64 (an exact round trip
     and cross-PSDs; the base case's file grows from about 14 MB to about 100 MB). ``complevel``:
-    zlib level 1-9. The file is written under a temporary name in the same folder and renamed
+    zlib level 1-9. ``assessment``: rows ``{"quantity", "value", "unit"}`` to store with the
+    result (``pemtrack run`` stores :func:`pemtrack.assess.comfort_safety_rows`), read back by
+    :func:`load_assessment`. The file is written under a temporary name in the same folder and renamed
     when complete; an error or Ctrl-C while writing leaves no file behind (an existing file at
     ``path`` stays as it was). A missing folder raises ``FileNotFoundError``.
     """
@@ -345,6 +400,7 @@ def save_result(
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise FileNotFoundError(f"{path}: the folder {folder} does not exist")
+    rows = _assessment_rows(assessment)
     nc = _nc()
     with_pseudo = bool(pseudo) and isinstance(res, PemResult)
     arrays = _arrays(res, with_pseudo)
@@ -353,6 +409,8 @@ def save_result(
     h.update(case_text(res.plan.case).encode())
     for name, _, values, _ in axes + arrays:
         _digest(h, name, values)
+    if rows is not None:
+        _digest_assessment(h, *rows)
     attrs = _global_attrs(res, h.hexdigest())
     if isinstance(res, PemResult):
         attrs["pseudo"] = np.int32(1 if with_pseudo else 0)
@@ -382,6 +440,19 @@ def save_result(
             )
             v.setncatts(a)
             v[...] = values
+        if rows is not None:
+            quantities, values, units = rows
+            ds.createDimension("assessment", len(values))
+            for name, text, long_name in (
+                ("assessment", quantities, "comfort and safety quantity over the observation window (pemtrack.assess)"),
+                ("assessment_unit", units, "unit of each comfort and safety quantity"),
+            ):
+                v = ds.createVariable(name, str, ("assessment",))
+                v.long_name = long_name
+                v[:] = np.asarray(text, dtype=object)
+            v = ds.createVariable("assessment_value", "f8", ("assessment",), fletcher32=True)
+            v.long_name = "value of each comfort and safety quantity, in assessment_unit"
+            v[:] = values
     except BaseException:
         with _sigint_deferred():
             if ds is not None:
@@ -450,8 +521,8 @@ class _Reader:
             raise self.fail(f"damaged or edited pemtrack result file: {name} holds {bad} NaN or infinite values")
         return values
 
-    def strings(self, name: str, n: int) -> list[str]:
-        values = self.var(name, ("output",), (n,))
+    def strings(self, name: str, n: int, dim: str = "output") -> list[str]:
+        values = self.var(name, (dim,), (n,))
         return [str(s) for s in values.tolist()]
 
 
@@ -472,7 +543,7 @@ def _check_case_attrs(r: _Reader, case: Case) -> None:
             )
 
 
-def _read(r: _Reader) -> PemResult | MonteCarloResult:
+def _read(r: _Reader) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]]]:
     ds = r.ds
     if "pemtrack_format" not in ds.ncattrs() or "result_kind" not in ds.ncattrs():
         raise r.fail("not a pemtrack result file (it has no pemtrack_format / result_kind attributes)")
@@ -592,11 +663,19 @@ def _read(r: _Reader) -> PemResult | MonteCarloResult:
             exceed_per_step=exceed_per_step,
             wall_time=wall,
         )
+    rows: list[dict[str, Any]] = []
+    if "assessment" in ds.dimensions:
+        n_a = len(ds.dimensions["assessment"])
+        quantities = r.strings("assessment", n_a, "assessment")
+        units = r.strings("assessment_unit", n_a, "assessment")
+        values = r.var("assessment_value", ("assessment",), (n_a,))
+        _digest_assessment(h, quantities, values, units)
+        rows = [{"quantity": q, "value": float(v), "unit": u} for q, v, u in zip(quantities, values, units)]
     if h.hexdigest() != str(r.attr("pemtrack_sha256")):
         raise r.fail(
             "edited pemtrack result file: its checksum (pemtrack_sha256) does not match the case and arrays it holds"
         )
-    return result
+    return result, rows
 
 
 def load_result(path: str | os.PathLike[str]) -> PemResult | MonteCarloResult:
@@ -607,6 +686,17 @@ def load_result(path: str | os.PathLike[str]) -> PemResult | MonteCarloResult:
     naming the file for one that is not a pemtrack result (foreign, empty, not NetCDF), of
     another layout version, truncated, damaged (a checksum error) or edited.
     """
+    return _load(path)[0]
+
+
+def load_assessment(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    """The comfort and safety rows ``{"quantity", "value", "unit"}`` stored with a result
+    (``save_result(..., assessment=...)``, as ``pemtrack run`` writes ``pem.nc``); ``[]`` when
+    the file holds none. The whole file is checked as by :func:`load_result`."""
+    return _load(path)[1]
+
+
+def _load(path: str | os.PathLike[str]) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]]]:
     nc = _nc()
     path = os.fspath(path)
     if not os.path.exists(path):
