@@ -112,6 +112,96 @@ def test_rate_of_rate_of_displacement_is_the_acceleration() -> None:
         assert np.median(err) < median and err.max() < worst, (body, np.median(err), err.max())
 
 
+def test_rates_from_the_newmark_states_are_exact() -> None:
+    # average acceleration: x_{n+1} − x_n = Δt (v_n + v_{n+1})/2 and v_{n+1} − v_n = Δt (a_n + a_{n+1})/2
+    # hold exactly, so a stored velocity (a force's stored rate) is the displacement's (the force's)
+    # rate to round-off; a rate asked of assess is that stored output
+    case = reduced_case(n_freq=8, output_every=1)
+    outs = ["rail_displacement", "rail_velocity", "rail_acceleration", "pad_force", "pad_force_rate",
+            "wheelset_1_displacement", "wheelset_1_velocity", "car_body_pitch_velocity"]  # fmt: skip
+    res = pt.pem(case, outputs=outs)
+    dt = case.analysis.dt
+    for x, v in (("rail_displacement", "rail_velocity"), ("rail_velocity", "rail_acceleration"),
+                 ("pad_force", "pad_force_rate"), ("wheelset_1_displacement", "wheelset_1_velocity")):  # fmt: skip
+        ux, uv = res.pseudo(x), res.pseudo(v)
+        lhs, rhs = (ux[1:] - ux[:-1]) / dt, (uv[1:] + uv[:-1]) / 2
+        assert np.abs(lhs - rhs).max() < 1e-8 * np.abs(uv).max(), (x, np.abs(lhs - rhs).max() / np.abs(uv).max())
+        assert assess.exact_rate(res, x) == v
+        np.testing.assert_array_equal(assess.pseudo(res, x + "_rate"), uv)
+    assert assess.unit(res, "pad_force_rate") == "N/s" and assess.unit(res, "rail_displacement_rate") == "m/s"
+    assert res.describe("pad_force_rate").startswith("rail pad force rate at x")
+    # an acceleration's and a wheel–rail force's rates are not states: differences
+    assert assess.exact_rate(res, "rail_acceleration") is None
+    assert assess.exact_rate(res, "car_body_pitch_displacement") == "car_body_pitch_velocity"  # held, not computed
+    assert assess.exact_rate(res, "wheelset_1_acceleration") is None
+    mc = pt.monte_carlo(case, 4, seed=1, outputs=outs, keep=["pad_force", "pad_force_rate"])
+    y, yd = mc.samples("pad_force"), mc.samples("pad_force_rate")
+    np.testing.assert_allclose((y[1:] - y[:-1]) / dt, (yd[1:] + yd[:-1]) / 2, atol=1e-8 * np.abs(yd).max())
+    np.testing.assert_array_equal(assess.samples(mc, "pad_force_rate"), yd)
+
+
+# Sperling's frequency correction F(f) of the vertical direction (Sperling & Betzhold 1956; Garg &
+# Dukkipati 1984): 0.325 f² for 0.5-5.9 Hz, 400/f² for 5.9-20 Hz, 1 above
+def _sperling_harmonic(amplitude_cm: float, f: float) -> float:
+    correction = 0.325 * f * f if f < 5.9 else 400 / (f * f) if f < 20 else 1.0
+    return 0.896 * (amplitude_cm**3 * correction / f) ** 0.1
+
+
+def test_sperling_index_of_a_harmonic_against_sperlings_formula() -> None:
+    # the weighted form Wz = (2·10⁴ a_B²)^0.15 against Sperling's amplitude formula: B_s is a fit
+    # of 0.896^(10/3) (F/f)^(1/3); measured agreement 0.5 % at 2-5 Hz, 3.5 % at 0.5 Hz, 5.2 % at 20 Hz
+    for f_target, tol in ((0.5, 0.04), (1.0, 0.02), (2.0, 0.01), (4.0, 0.01), (5.0, 0.01), (8.0, 0.015),
+                          (12.0, 0.03), (20.0, 0.055)):  # fmt: skip
+        probe = _synthetic(np.array([1.0]), np.array([0]))
+        k = int(np.argmin(np.abs(probe.frequency - f_target)))
+        f = float(probe.frequency[k])
+        for amplitude in (0.1, 1.0):  # m/s²: a harmonic of amplitude A has σ² = A²/2 = |ũ|² Δω
+            res = _synthetic(np.array([amplitude / math.sqrt(2 * probe.plan.d_omega)]), np.array([k]))
+            wz = assess.sperling(res, "car_body_acceleration")
+            assert wz.window == pytest.approx(_sperling_harmonic(100 * amplitude, f), rel=tol), (f, amplitude)
+            np.testing.assert_allclose(wz.value[res.window], wz.window, rtol=1e-9)
+
+
+def test_en12299_wb_is_the_standards_form_of_the_step() -> None:
+    # EN 12299 writes the upward step as K (s²/ω5² + s/(Q ω5) + 1)/(s²/ω6² + s/(Q ω6) + 1), K = 0.4,
+    # Q = 0.8, and the a-v transition with Q = 0.63: the same weighting built from those factors
+    f = np.geomspace(0.1, 200, 60)
+    s = 2j * np.pi * f
+    w = {k: 2 * np.pi * v for k, v in {"1": 0.4, "2": 100.0, "3": 16.0, "4": 16.0, "5": 2.5, "6": 4.0}.items()}
+    q1 = 1 / math.sqrt(2)
+    hh = s**2 / (s**2 + w["1"] / q1 * s + w["1"] ** 2)
+    hl = w["2"] ** 2 / (s**2 + w["2"] / q1 * s + w["2"] ** 2)
+    ht = (1 + s / w["3"]) / (1 + s / (0.63 * w["4"]) + (s / w["4"]) ** 2)
+    hs = 0.4 * (1 + s / (0.8 * w["5"]) + (s / w["5"]) ** 2) / (1 + s / (0.8 * w["6"]) + (s / w["6"]) ** 2)
+    np.testing.assert_allclose(assess.weighting("Wb_en12299", f), np.abs(hh * hl * ht * hs), rtol=1e-12)
+    # and it differs from ISO 2631-4's Wb by up to 13 % (near 16 Hz)
+    ratio = assess.weighting("Wb_en12299", f) / assess.weighting("Wb", f)
+    assert 0.1 < np.abs(ratio - 1).max() < 0.15
+
+
+def test_en12299_vertical_contribution() -> None:
+    # a stationary harmonic: every interval's RMS is the weighted RMS, the contribution 6 a_w
+    probe = _synthetic(np.array([1.0]), np.array([0]))
+    k = int(np.argmin(np.abs(probe.frequency - 4.0)))
+    res = _synthetic(np.array([0.05]), np.array([k]))
+    a_w = assess.weighted_rms(res, "car_body_acceleration", "Wb_en12299").window
+    c = assess.en12299_vertical(res, "car_body_acceleration")
+    assert c.short and c.intervals == 1  # the reduced case's window is shorter than 5 s
+    assert c.value == pytest.approx(6 * a_w, rel=1e-12) and c.a_zp95 == pytest.approx(a_w, rel=1e-12)
+    # an envelope growing along the run: the 95th percentile of the interval RMS values
+    t = res.time
+    grow = np.exp(1j * np.outer(t, res.omega[[k]])) * (0.01 + t[:, None])
+    res = pt.PemResult(plan=res.plan, data=np.where(np.arange(len(res.frequency)) == k, grow, 0)[None])
+    c = assess.en12299_vertical(res, "car_body_acceleration", interval=0.01)
+    sq = assess.weighted_rms(res, "car_body_acceleration", "Wb_en12299").value[res.window] ** 2
+    n = int(round(0.01 / float(t[1] - t[0])))
+    blocks = np.sqrt(sq[: len(sq) // n * n].reshape(-1, n).mean(axis=1))
+    assert c.intervals == len(blocks) > 5 and not c.short
+    assert c.a_zp95 == pytest.approx(float(np.percentile(blocks, 95)), rel=1e-12)
+    with pytest.raises(ValueError, match="interval"):
+        assess.en12299_vertical(res, "car_body_acceleration", interval=0)
+
+
 def test_bad_input_names_the_parameter() -> None:
     res = _synthetic(np.array([1.0]), np.array([10]))
     with pytest.raises(ValueError, match="weighting"):
@@ -176,6 +266,47 @@ def test_weighted_rms_against_filtered_samples(
     # the filter's start-up transient: a few per cent over this short run
     f = assess.weighted_rms(res, n, weighting)
     assert 0 < f.window / p.window - 1 < 0.1
+
+
+@pytest.mark.slow
+def test_sperling_and_en12299_against_filtered_samples(pem_mc: tuple[pt.PemResult, pt.MonteCarloResult]) -> None:
+    res, mc = pem_mc
+    n = assess.floor_point(8.75)
+    p, m = assess.sperling(res, n, method="time"), assess.sperling(mc, n)
+    assert abs(m.window - p.window) < 4 * m.sampling_error, (p.window, m.window, m.sampling_error)
+    assert 0 < m.sampling_error < 0.01 * m.window
+    ep, em = assess.en12299_vertical(res, n), assess.en12299_vertical(mc, n)
+    # Monte Carlo's 95th percentile over the samples' window values lies above PEM's expected RMS
+    # (its spread), by less than the spread of a window's mean square allows
+    spread = assess.weighted_rms(mc, n, "Wb_en12299").sampling_error * math.sqrt(N_MC)
+    assert ep.value < em.value < ep.value + 6 * 2 * spread, (ep.value, em.value, spread)
+
+
+@pytest.mark.slow
+def test_spectral_moments_against_monte_carlo(pem_mc: tuple[pt.PemResult, pt.MonteCarloResult]) -> None:
+    res, mc = pem_mc
+    w = res.window
+    # the Hilbert transform needs a record of many periods of a slowly modulated response: the
+    # reduced run (0.3 s) holds 10-20 of the wheel–rail force's; the car body's 1 Hz does not fit
+    # (its λ1 is 25-100 % off) and the rail under the passing wheels is modulated as fast as it
+    # oscillates (λ1 up to 2.6x off at a passage)
+    for n in ("wheel_rail_force_1",):
+        lp, lm = assess.spectral_moments(res, n), assess.spectral_moments(mc, n)
+        # λ0, λ1: relative sampling error ~ sqrt(2/N) pointwise; λ2 against σ_ẏ² (which holds the
+        # envelope's rate too)
+        tol = 5 * math.sqrt(2 / N_MC)
+        for key in ("lambda0", "lambda1"):
+            rel = lm[key][w] / lp[key][w] - 1
+            assert np.abs(rel).max() < tol and abs(rel.mean()) < tol / 2, (n, key, np.abs(rel).max(), rel.mean())
+        rel = lm["lambda2"][w] / assess.sd(res, n + "_rate")[w] ** 2 - 1
+        assert np.abs(rel).max() < tol, (n, np.abs(rel).max())
+        # q = sqrt(1 − λ1²/(λ0 λ2)) magnifies the moments' sampling errors where it is small
+        # (pointwise it scatters by up to 0.3 here); from the window means it agrees within 0.03
+        # (measured 0.290 / 0.293, wheel–rail force)
+        def q(m: dict[str, np.ndarray]) -> float:
+            return math.sqrt(1 - m["lambda1"][w].mean() ** 2 / (m["lambda0"][w].mean() * m["lambda2"][w].mean()))
+
+        assert abs(q(lm) - q(lp)) < 0.03, (n, q(lm), q(lp))
 
 
 def _count_se(mc: pt.MonteCarloResult, n: str, b: float) -> tuple[float, float]:

@@ -116,6 +116,27 @@ def test_monte_carlo_without_kept_samples_and_a_large_seed_round_trips(tmp_path,
     np.testing.assert_array_equal(back.sd("car_body_acceleration"), mc.sd("car_body_acceleration"))
 
 
+def test_the_comfort_and_safety_table_is_stored_and_checked(tmp_path, pem_result):
+    rows = [{"quantity": "Wz (Sperling), floor @ +8.75 m", "value": 2.24, "unit": "-"},
+            {"quantity": "E[max |P1|]", "value": 28835.2, "unit": "N"}]  # fmt: skip
+    path = tmp_path / "assessed.nc"
+    pt.save_result(pem_result, path, assessment=rows)
+    assert pt.load_assessment(path) == rows
+    _same_axes(pem_result, pt.load_result(path))
+    plain = tmp_path / "plain.nc"
+    pt.save_result(pem_result, plain)
+    assert pt.load_assessment(plain) == []
+    with netCDF4.Dataset(path, "a") as ds:
+        ds["assessment_value"][1] = 1.0  # an edited value
+    with pytest.raises(ResultFileError, match="checksum"):
+        pt.load_assessment(path)
+    with pytest.raises(ValueError, match=r"assessment\[0\]\.value: must be finite"):
+        pt.save_result(pem_result, tmp_path / "bad.nc", assessment=[{"quantity": "q", "value": float("nan"), "unit": "-"}])
+    with pytest.raises(TypeError, match=r"assessment\[0\]"):
+        pt.save_result(pem_result, tmp_path / "bad.nc", assessment=[{"quantity": "q"}])
+    assert not (tmp_path / "bad.nc").exists()
+
+
 def test_the_file_follows_the_cf_conventions(pem_file, pem_result):
     with netCDF4.Dataset(pem_file) as ds:
         for key in ("title", "source", "history", "date_created", "references", "case_toml"):

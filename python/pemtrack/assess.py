@@ -276,22 +276,34 @@ def correlation(res: Result, a: str, b: str) -> np.ndarray:
     return out
 
 
-def spectral_moments(res: PemResult, name: str) -> dict[str, np.ndarray]:
+def spectral_moments(res: Result, name: str) -> dict[str, np.ndarray]:
     """Spectral moments of the one-sided evolutionary PSD over time, ``λ_i(t) = Σ_k ω_k^i
     S(ω_k, t) Δω`` (ω in rad/s) for i = 0, 1, 2, and Vanmarcke's bandwidth ``q = sqrt(1 −
     λ1²/(λ0 λ2))`` (0 for a single frequency, 1 in the broad-band limit).
 
-    Only from PEM: a Monte Carlo result holds no spectra (its ``sd`` of ``name`` and of
-    ``name + '_rate'`` give λ0 and, for a stationary process, λ2).
+    From Monte Carlo, the ensemble moments that equal them for a process whose spectrum varies
+    slowly in time: ``λ0 = E[y²]``, ``λ1 = E[y ĥ̇]``, ``λ2 = E[ẏ²]``, ``ĥ`` the Hilbert transform of
+    each sample along the whole run (``y = A cos(ωt + φ)`` has ``ĥ = A sin(ωt + φ)``, so
+    ``E[y ĥ̇] = ω A²/2``). The Hilbert transform treats the record as periodic and needs it to span
+    many periods of the response: ``λ1`` of a response slower than the run (the car body on a
+    short track) is not meaningful, nor are values near the ends of the run; where the
+    moving contact modulates the response, ``E[ẏ²]`` also holds the envelope's rate (as
+    ``sd(res, name + '_rate')²`` from PEM does), which ``Σ ω² S Δω`` leaves out.
     """
-    if not isinstance(res, PemResult):
-        raise TypeError(
-            f"result: spectral_moments needs the evolutionary PSD, which a {type(res).__name__} does not hold; "
-            "pass a PemResult"
-        )
-    s = np.abs(pseudo(res, _check_name(name))) ** 2 * res.plan.d_omega
-    w = res.omega
-    lam0, lam1, lam2 = s.sum(axis=1), s @ w, s @ (w * w)
+    _check_result(res)
+    name = _check_name(name)
+    if isinstance(res, MonteCarloResult):
+        y = samples(res, name)
+        signal = _signal()
+        h = np.imag(signal.hilbert(y, axis=0))
+        lam0 = np.mean(y * y, axis=1)
+        lam1 = np.mean(y * _ddt(h, _dt_out(res)), axis=1)
+        yd = samples(res, name + _RATE)
+        lam2 = np.mean(yd * yd, axis=1)
+    else:
+        s = np.abs(pseudo(res, name)) ** 2 * res.plan.d_omega
+        w = res.omega
+        lam0, lam1, lam2 = s.sum(axis=1), s @ w, s @ (w * w)
     with np.errstate(invalid="ignore", divide="ignore"):
         q = np.sqrt(np.clip(1 - lam1**2 / (lam0 * lam2), 0.0, 1.0))
     return {"lambda0": lam0, "lambda1": lam1, "lambda2": lam2, "q": q}
