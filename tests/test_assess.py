@@ -309,6 +309,25 @@ def test_spectral_moments_against_monte_carlo(pem_mc: tuple[pt.PemResult, pt.Mon
         assert abs(q(lm) - q(lp)) < 0.03, (n, q(lm), q(lp))
 
 
+@pytest.mark.slow
+def test_coherence_of_the_window_transforms_against_monte_carlo(
+    pem_mc: tuple[pt.PemResult, pt.MonteCarloResult],
+) -> None:
+    # PEM's exact expectation of the tapered window transforms' cross-spectra against the same
+    # estimator on 2000 samples: standard error √2 γ (1 − γ²)/√N, bias (1 − γ²)²/N; measured
+    # |z| ≤ 2.5 over the 200 frequencies
+    res, mc = pem_mc
+    for a, b in (("wheel_rail_force_1", "rail_displacement"), ("wheel_rail_force_1", "car_body_acceleration")):
+        gp, gm = assess.coherence(res, a, b, method="fourier"), assess.coherence(mc, a, b)
+        assert gp.shape == gm.shape == res.frequency.shape
+        se = math.sqrt(2) * np.sqrt(gp) * (1 - gp) / math.sqrt(N_MC)
+        assert np.all(np.abs(gm - gp) < 4.5 * se + 3 / N_MC), (a, b, np.abs((gm - gp) / se).max())
+    np.testing.assert_allclose(assess.coherence(res, "rail_displacement", "rail_displacement", method="fourier"), 1.0,
+                               rtol=1e-12)  # fmt: skip
+    with pytest.raises(ValueError, match="method"):
+        assess.coherence(mc, "wheel_rail_force_1", "rail_displacement", method="evolutionary")
+
+
 def _count_se(mc: pt.MonteCarloResult, n: str, b: float) -> tuple[float, float]:
     """Window crossings of b per sample (Hermite-interpolated) and the standard error of the mean."""
     y = assess.samples(mc, n)

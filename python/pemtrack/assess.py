@@ -309,25 +309,73 @@ def spectral_moments(res: Result, name: str) -> dict[str, np.ndarray]:
     return {"lambda0": lam0, "lambda1": lam1, "lambda2": lam2, "q": q}
 
 
-def coherence(res: PemResult, a: str, b: str, window: bool = True) -> np.ndarray:
-    """Coherence ``γ²_ab(ω) = |S_ab|² / (S_aa S_bb)`` of two outputs, shape ``(n_freq,)``.
-
-    Pointwise in time (``window=False``, shape ``(n_time, n_freq)``) it is 1 wherever defined:
-    one irregularity drives every response, so PEM's pseudo responses are fully coherent. With
-    ``window=True`` the spectra are averaged over the observation window first, and γ² < 1
-    measures how the non-stationarity (the moving contact) decorrelates the two outputs.
-    Only from PEM (a Monte Carlo result holds no spectra).
-    """
-    if not isinstance(res, PemResult):
-        raise TypeError(f"result: coherence needs the PEM cross-spectra; got {type(res).__name__}, pass a PemResult")
-    ua, ub = pseudo(res, _check_name(a)), pseudo(res, _check_name(b))
-    sab, saa, sbb = np.conj(ua) * ub, np.abs(ua) ** 2, np.abs(ub) ** 2
-    if window:
-        w = res.window
-        sab, saa, sbb = sab[w].mean(axis=0), saa[w].mean(axis=0), sbb[w].mean(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out: np.ndarray = np.abs(sab) ** 2 / (saa * sbb)
+def _window_transform(res: Result, x: np.ndarray) -> np.ndarray:
+    """``Y(ω_k) = Σ_t h(t) x(t) e^{-iω_k t} Δt`` over the observation window, ``h`` a Hann taper,
+    at the plan's frequencies: shape ``(n_freq, *x.shape[1:])``."""
+    w = np.flatnonzero(res.window)
+    t = res.time[w]
+    h = np.hanning(len(w) + 2)[1:-1]  # no zero weights at the window's first and last points
+    kernel = np.exp(-1j * np.outer(res.plan.omega, t)) * (h * _dt_out(res))
+    out: np.ndarray = kernel @ x[w]
     return out
+
+
+def coherence(res: Result, a: str, b: str, window: bool = True, method: str | None = None) -> np.ndarray:
+    """Coherence ``γ²_ab(ω) = |S_ab|² / (S_aa S_bb)`` of two outputs at the plan's frequencies.
+
+    ``method='evolutionary'`` (PEM's default) uses the evolutionary spectra. Pointwise in time
+    (``window=False``, shape ``(n_time, n_freq)``) the coherence is 1 wherever it is defined: one
+    irregularity drives every response, so PEM's pseudo responses are fully coherent. With
+    ``window=True`` (shape ``(n_freq,)``) the spectra are first averaged over the observation
+    window, and γ² < 1 measures how the non-stationarity (the moving contact) decorrelates the two
+    outputs.
+
+    ``method='fourier'`` (the only one for Monte Carlo, and available for PEM) uses the spectra
+    of the window's Hann-tapered Fourier transforms ``Y(ω) = Σ_t h(t) y(t) e^{-iωt} Δt``,
+    ``S_ab = E[conj(Y_a) Y_b]``. Monte Carlo averages over the samples. PEM gives the expectation
+    exactly: ``S_ab = ½ Σ_j Δω (conj(A_aj) A_bj + conj(B_aj) B_bj)``, with ``A_aj`` the transform
+    of the pseudo response ``ũ_aj(t)`` and ``B_aj`` that of its conjugate. The resolution is that
+    of the window, about ``2/T`` Hz for a window of ``T`` s. Monte Carlo's estimate is biased up
+    by about ``(1 − γ²)²/N`` and has a standard error of about ``√2 γ (1 − γ²)/√N`` (N samples).
+    """
+    _check_result(res)
+    a, b = _check_name(a), _check_name(b)
+    if method is None:
+        method = "evolutionary" if isinstance(res, PemResult) else "fourier"
+    if method not in ("evolutionary", "fourier"):
+        raise ValueError(f"method: must be 'evolutionary' or 'fourier', got {method!r}")
+    if method == "fourier":
+        if not window:
+            raise ValueError("window: the 'fourier' coherence is over the observation window, window=True")
+        if isinstance(res, PemResult):
+            ua, ub = pseudo(res, a), pseudo(res, b)
+            ta, tb = _window_transform(res, ua), _window_transform(res, ub)
+            ca, cb = _window_transform(res, np.conj(ua)), _window_transform(res, np.conj(ub))
+            dw = res.plan.d_omega / 2
+
+            def cross(x: np.ndarray, y: np.ndarray, xc: np.ndarray, yc: np.ndarray) -> np.ndarray:
+                out: np.ndarray = (np.conj(x) * y + np.conj(xc) * yc).sum(axis=1) * dw
+                return out
+
+            sab, saa, sbb = cross(ta, tb, ca, cb), cross(ta, ta, ca, ca).real, cross(tb, tb, cb, cb).real
+        else:
+            ya, yb = _window_transform(res, samples(res, a)), _window_transform(res, samples(res, b))
+            sab = (np.conj(ya) * yb).mean(axis=1)
+            saa, sbb = (np.abs(ya) ** 2).mean(axis=1), (np.abs(yb) ** 2).mean(axis=1)
+    else:
+        if not isinstance(res, PemResult):
+            raise ValueError(
+                "method: the 'evolutionary' coherence needs PEM's evolutionary spectra; from Monte Carlo use "
+                "method='fourier'"
+            )
+        ua, ub = pseudo(res, a), pseudo(res, b)
+        sab, saa, sbb = np.conj(ua) * ub, np.abs(ua) ** 2, np.abs(ub) ** 2
+        if window:
+            w = res.window
+            sab, saa, sbb = sab[w].mean(axis=0), saa[w].mean(axis=0), sbb[w].mean(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        gamma: np.ndarray = np.abs(sab) ** 2 / (saa * sbb)
+    return gamma
 
 
 # --------------------------------------------------------------------------- comfort
