@@ -81,7 +81,8 @@ def run_once(spec: dict) -> dict:
 
 
 def run_all(specs: list[dict], repeat: int) -> list[dict]:
-    """Each spec `repeat` times, interleaved; the fastest repetition, with ``spread`` = slowest / fastest."""
+    """Each spec `repeat` times, interleaved; the fastest repetition, with ``median`` (s, the median
+    wall time of the repetitions) and ``spread`` = slowest / fastest."""
     reps: list[list[dict]] = [[] for _ in specs]
     for _ in range(repeat):
         for i, spec in enumerate(specs):
@@ -89,7 +90,8 @@ def run_all(specs: list[dict], repeat: int) -> list[dict]:
     best = []
     for rs in reps:
         fastest = min(rs, key=lambda r: r["wall"])
-        best.append({**fastest, "spread": max(r["wall"] for r in rs) / fastest["wall"]})
+        walls = [r["wall"] for r in rs]
+        best.append({**fastest, "median": float(np.median(walls)), "spread": max(walls) / fastest["wall"]})
     return best
 
 
@@ -145,11 +147,10 @@ def main() -> None:
     rows = run_all(specs, args.repeat)
     # the small runs are cheap and noisier in proportion: more repetitions
     ref, *grown = run_all([small] + [d[1] for d in doubled], max(args.repeat, 5))
-    print(f"best of {args.repeat} runs each, interleaved\n")
+    print(f"best and median of {args.repeat} runs each, interleaved (speed-ups of both)\n")
     print(
-        f"{'run':<28} {'threads':>7} {'wall s':>8} {'spread':>7} {'ns/DOF·step·col':>16} {'GFLOP/s':>8} "
-        + (f"{'% peak':>7} " if peak else "")
-        + f"{'RSS MB':>7} {'speed-up':>8}"
+        f"{'run':<28} {'threads':>7} {'wall s':>8} {'median s':>8} {'spread':>7} {'ns/DOF·step·col':>16} "
+        f"{'GFLOP/s':>8} " + (f"{'% peak':>7} " if peak else "") + f"{'RSS MB':>7} {'speed-up':>8} {'median':>7}"
     )
     for r in rows:
         one = next(x for x in rows if x["kind"] == r["kind"] and x["threads"] == threads[0])
@@ -159,8 +160,9 @@ def main() -> None:
         # the peak of as many cores as the run has threads (measured for 1 and all threads)
         share = f"{100 * r['gflops'] / peak.get(r['threads'], r['threads'] * peak[1]):7.1f} " if peak else ""
         print(
-            f"{label:<28} {r['threads']:>7} {r['wall']:8.2f} {r['spread']:7.2f} {r['ns_per_dof_step_col']:16.3f} "
-            f"{r['gflops']:8.1f} {share}{r['rss_mb']:7.0f} {one['wall'] / r['wall']:8.2f}"
+            f"{label:<28} {r['threads']:>7} {r['wall']:8.2f} {r['median']:8.2f} {r['spread']:7.2f} "
+            f"{r['ns_per_dof_step_col']:16.3f} {r['gflops']:8.1f} {share}{r['rss_mb']:7.0f} "
+            f"{one['wall'] / r['wall']:8.2f} {one['median'] / r['median']:7.2f}"
         )
 
     if peak:

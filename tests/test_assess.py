@@ -300,6 +300,7 @@ def test_spectral_moments_against_monte_carlo(pem_mc: tuple[pt.PemResult, pt.Mon
             assert np.abs(rel).max() < tol and abs(rel.mean()) < tol / 2, (n, key, np.abs(rel).max(), rel.mean())
         rel = lm["lambda2"][w] / assess.sd(res, n + "_rate")[w] ** 2 - 1
         assert np.abs(rel).max() < tol, (n, np.abs(rel).max())
+
         # q = sqrt(1 − λ1²/(λ0 λ2)) magnifies the moments' sampling errors where it is small
         # (pointwise it scatters by up to 0.3 here); from the window means it agrees within 0.03
         # (measured 0.290 / 0.293, wheel–rail force)

@@ -29,6 +29,16 @@ pytestmark = pytest.mark.filterwarnings("ignore:German")
 F32 = 2.0**-24
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _short_read_timeout():
+    # the files here are small: a forked reader that needs more than 5 s is stuck
+    from pemtrack import results_io
+
+    old, results_io.READ_TIMEOUT_S = results_io.READ_TIMEOUT_S, 5.0
+    yield
+    results_io.READ_TIMEOUT_S = old
+
+
 @pytest.fixture(scope="module")
 def light_case() -> pt.Case:
     return reduced_case(n_freq=4, f_max=20.0)
@@ -131,7 +141,9 @@ def test_the_comfort_and_safety_table_is_stored_and_checked(tmp_path, pem_result
     with pytest.raises(ResultFileError, match="checksum"):
         pt.load_assessment(path)
     with pytest.raises(ValueError, match=r"assessment\[0\]\.value: must be finite"):
-        pt.save_result(pem_result, tmp_path / "bad.nc", assessment=[{"quantity": "q", "value": float("nan"), "unit": "-"}])
+        pt.save_result(
+            pem_result, tmp_path / "bad.nc", assessment=[{"quantity": "q", "value": float("nan"), "unit": "-"}]
+        )
     with pytest.raises(TypeError, match=r"assessment\[0\]"):
         pt.save_result(pem_result, tmp_path / "bad.nc", assessment=[{"quantity": "q"}])
     assert not (tmp_path / "bad.nc").exists()
@@ -284,6 +296,34 @@ def test_an_edited_case_is_refused(tmp_path, pem_file):
         ds.setncattr("case.track.rail_pad.stiffness", 4.0e7)
     with pytest.raises(ResultFileError, match="checksum"):
         pt.load_result(path)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the forked reader runs on Linux")
+@pytest.mark.parametrize("failure", ["hang", "crash"])
+def test_a_file_the_library_hangs_or_crashes_on_is_refused(pem_file, monkeypatch, failure):
+    # corrupt HDF5 metadata can make the library loop forever or crash (a mutated file of the
+    # fuzz test below did hang it); the file is parsed in a forked child first, which stands in
+    # for the library here
+    from pemtrack import results_io
+
+    real, parent = results_io._nc(), os.getpid()
+
+    class Library:
+        def Dataset(self, *args, **kwargs):
+            if os.getpid() != parent:  # the child only
+                if failure == "hang":
+                    time.sleep(3600)
+                os.kill(os.getpid(), signal.SIGKILL)  # as a crash ends it (SIGKILL: no fault handler output)
+            return real.Dataset(*args, **kwargs)
+
+    monkeypatch.setattr(results_io, "_nc", Library)
+    monkeypatch.setattr(results_io, "READ_TIMEOUT_S", 1.0)
+    t0 = time.monotonic()
+    with pytest.raises(ResultFileError, match="did not finish reading it" if failure == "hang" else "crashed"):
+        pt.load_result(pem_file)
+    assert time.monotonic() - t0 < 10
+    monkeypatch.undo()
+    _same_axes(pt.load_result(pem_file), pt.load_result(pem_file))  # and a sound file still loads
 
 
 def test_another_layout_version_is_refused(tmp_path, pem_file):

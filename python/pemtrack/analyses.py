@@ -272,7 +272,7 @@ def run_monte_carlo(
         "use fewer samples a run, keep the samples of fewer outputs, or raise analysis.output_every",
     )
     n_t = len(p.time)
-    amplitudes = np.sqrt(2 * case.irregularity.temporal_psd(p.omega, p.speed) * p.d_omega).astype(np.float64)
+    amplitudes = np.sqrt(2 * case.irregularity.temporal_psd(p.omega, p.speed) * p.weights).astype(np.float64)
     setup = float(memory_limit - p.monte_carlo_bytes(n_samples, len(keep), p.block_columns))
     t0 = time.perf_counter()
     kept = [names.index(k) for k in keep]

@@ -110,9 +110,7 @@ def floor_point(distance: float, quantity: str = "acceleration") -> str:
 def _floor_parts(res: Result, name: str) -> tuple[str, str, float]:
     head, sep, tail = name[len(_FLOOR) :].partition("@")
     if head not in _FLOOR_QUANTITIES or not sep:
-        raise KeyError(
-            f"{name!r}: a floor point is 'car_body_floor_<q>@A', q one of {_FLOOR_QUANTITIES}, A in m"
-        )
+        raise KeyError(f"{name!r}: a floor point is 'car_body_floor_<q>@A', q one of {_FLOOR_QUANTITIES}, A in m")
     try:
         a = float(tail)
     except ValueError:
@@ -241,7 +239,7 @@ def unit(res: Result, name: str) -> str:
 
 def _var(res: Result, name: str) -> np.ndarray:
     if isinstance(res, PemResult):
-        v: np.ndarray = (np.abs(pseudo(res, name)) ** 2).sum(axis=1) * res.plan.d_omega
+        v: np.ndarray = res.plan.integrate(np.abs(pseudo(res, name)) ** 2)
         return v
     if name in res.outputs and name not in res.kept:
         return res.sd(name) ** 2
@@ -252,7 +250,7 @@ def _var(res: Result, name: str) -> np.ndarray:
 
 def sd(res: Result, name: str) -> np.ndarray:
     """Standard deviation σ(t) of a stored or derived output, shape ``(n_time,)``: from PEM
-    ``sqrt(Σ_k |ũ_k|² Δω)``, from Monte Carlo the ensemble SD about the zero mean."""
+    ``sqrt(Σ_k |ũ_k|² w_k)``, from Monte Carlo the ensemble SD about the zero mean."""
     _check_result(res)
     out: np.ndarray = np.sqrt(_var(res, _check_name(name)))
     return out
@@ -260,7 +258,7 @@ def sd(res: Result, name: str) -> np.ndarray:
 
 def _cov(res: Result, a: str, b: str) -> np.ndarray:
     if isinstance(res, PemResult):
-        c: np.ndarray = np.real(np.conj(pseudo(res, a)) * pseudo(res, b)).sum(axis=1) * res.plan.d_omega
+        c: np.ndarray = res.plan.integrate(np.real(np.conj(pseudo(res, a)) * pseudo(res, b)))
         return c
     out: np.ndarray = np.mean(samples(res, a) * samples(res, b), axis=1)
     return out
@@ -301,7 +299,7 @@ def spectral_moments(res: Result, name: str) -> dict[str, np.ndarray]:
         yd = samples(res, name + _RATE)
         lam2 = np.mean(yd * yd, axis=1)
     else:
-        s = np.abs(pseudo(res, name)) ** 2 * res.plan.d_omega
+        s = np.abs(pseudo(res, name)) ** 2 * res.plan.weights
         w = res.omega
         lam0, lam1, lam2 = s.sum(axis=1), s @ w, s @ (w * w)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -351,10 +349,9 @@ def coherence(res: Result, a: str, b: str, window: bool = True, method: str | No
             ua, ub = pseudo(res, a), pseudo(res, b)
             ta, tb = _window_transform(res, ua), _window_transform(res, ub)
             ca, cb = _window_transform(res, np.conj(ua)), _window_transform(res, np.conj(ub))
-            dw = res.plan.d_omega / 2
 
             def cross(x: np.ndarray, y: np.ndarray, xc: np.ndarray, yc: np.ndarray) -> np.ndarray:
-                out: np.ndarray = (np.conj(x) * y + np.conj(xc) * yc).sum(axis=1) * dw
+                out: np.ndarray = res.plan.integrate(np.conj(x) * y + np.conj(xc) * yc) / 2
                 return out
 
             sab, saa, sbb = cross(ta, tb, ca, cb), cross(ta, ta, ca, ca).real, cross(tb, tb, cb, cb).real
@@ -537,9 +534,9 @@ def _weighted_square(res: Result, name: str, weighting: str, method: str | None)
     if isinstance(res, PemResult):
         u = pseudo(res, name)
         if method == "frequency":
-            v: np.ndarray = (np.abs(u) ** 2 * weighting_sq(weighting, res.frequency)).sum(axis=1) * res.plan.d_omega
+            v: np.ndarray = res.plan.integrate(np.abs(u) ** 2 * weighting_sq(weighting, res.frequency))
         else:
-            v = (np.abs(_filter(weighting, u, _dt_out(res))) ** 2).sum(axis=1) * res.plan.d_omega
+            v = res.plan.integrate(np.abs(_filter(weighting, u, _dt_out(res))) ** 2)
         return v
     if method != "time":
         raise ValueError("method: a Monte Carlo result is weighted in the time domain, method='time'")
@@ -719,10 +716,9 @@ class _Moments:
 def _moments(res: PemResult, name: str) -> _Moments:
     u = pseudo(res, name)
     ud = pseudo(res, name + _RATE)
-    dw = res.plan.d_omega
-    var = (np.abs(u) ** 2).sum(axis=1) * dw
-    vard = (np.abs(ud) ** 2).sum(axis=1) * dw
-    cov = np.real(np.conj(u) * ud).sum(axis=1) * dw
+    var = res.plan.integrate(np.abs(u) ** 2)
+    vard = res.plan.integrate(np.abs(ud) ** 2)
+    cov = res.plan.integrate(np.real(np.conj(u) * ud))
     with np.errstate(invalid="ignore", divide="ignore"):
         rho = np.clip(cov / np.sqrt(var * vard), -1 + 1e-12, 1 - 1e-12)
     q = spectral_moments(res, name)["q"]
@@ -962,7 +958,9 @@ def comfort_safety_rows(res: Result) -> list[dict[str, Any]]:
             for wname in ("Wk", "Wb"):
                 v = weighted_rms(res, point, wname).window
                 rows.append({"quantity": f"{wname} RMS, floor @ {a:+g} m", "value": v, "unit": "m/s²"})
-            rows.append({"quantity": f"Wz (Sperling), floor @ {a:+g} m", "value": sperling(res, point).window, "unit": "-"})
+            rows.append(
+                {"quantity": f"Wz (Sperling), floor @ {a:+g} m", "value": sperling(res, point).window, "unit": "-"}
+            )
             en = en12299_vertical(res, point)
             rows.append({"quantity": f"EN 12299 6·a_ZP95, floor @ {a:+g} m", "value": en.value, "unit": "-"})
     with warnings.catch_warnings():

@@ -80,12 +80,23 @@ def window_has_outputs(case: Any) -> bool:
 
 
 def frequency_points(analysis: Any) -> tuple[np.ndarray, float]:
-    """The frequency points, Hz, equally spaced over ``f_min..f_max``, and their spacing, Hz
-    (the quadrature weight of each point: ``σ² = Σ_k S(f_k) Δf``)."""
+    """The frequency points, Hz, equally spaced over ``f_min..f_max``, and their spacing, Hz."""
     a = analysis
     freq = np.linspace(a.f_min, a.f_max, a.n_freq)
     df = (a.f_max - a.f_min) / (a.n_freq - 1) if a.n_freq > 1 else a.f_max - a.f_min
     return freq, float(df)
+
+
+def frequency_weights(analysis: Any) -> np.ndarray:
+    """The quadrature weight of each frequency point, rad/s (``σ² = Σ_k S(ω_k) w_k``, S per
+    rad/s): the spacing ``Δω`` everywhere (``quadrature = 'spacing'``, the paper's rule, together
+    ``n/(n − 1)`` times the band), or ``Δω/2`` at the two ends (``'trapezoid'``: together exactly
+    ``2π (f_max − f_min)``, for every ``n ≥ 2``)."""
+    _, df = frequency_points(analysis)
+    w = np.full(analysis.n_freq, 2 * math.pi * df)
+    if analysis.quadrature == "trapezoid":
+        w[[0, -1]] /= 2
+    return w
 
 
 def mesh_estimate(track: Any) -> dict[str, float]:

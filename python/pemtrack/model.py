@@ -157,9 +157,17 @@ class Analysis:
     n_freq: int = param(
         200,
         "",
-        "number of equally spaced frequency points; each carries the weight (f_max - f_min)/(n_freq - 1)",
+        "number of equally spaced frequency points, f_min and f_max included (their weights: analysis.quadrature)",
         ge=3,
         le=100000,
+    )
+    quadrature: str = param(
+        "spacing",
+        "",
+        "weights of the frequency points in σ² = Σ_k S(ω_k) w_k: spacing (the paper's rule): every point "
+        "Δω = 2π (f_max - f_min)/(n_freq - 1), together n_freq/(n_freq - 1) times the band; trapezoid: the end "
+        "points Δω/2, together exactly the band",
+        choices=("spacing", "trapezoid"),
     )
     dt: float = param(2.5e-4, "s", "Newmark time step", gt=0, le=0.1)
     start: str = param(

@@ -141,6 +141,7 @@ class RunPlan:
     case: Case
     outputs: tuple[OutputSpec, ...]
     frequency: np.ndarray
+    #: the spacing of the frequency points, rad/s
     d_omega: float
     speed: float
     #: N/m: of every wheel (a car), or one a wheel from the front (a train)
@@ -156,6 +157,21 @@ class RunPlan:
     @property
     def omega(self) -> np.ndarray:
         return 2 * np.pi * self.frequency
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Quadrature weight of each frequency point, rad/s (``analysis.quadrature``)."""
+        return derived.frequency_weights(self.case.analysis)
+
+    def integrate(self, spectrum: np.ndarray) -> np.ndarray:
+        """``Σ_k spectrum[..., k] w_k`` over the last axis (frequency), ``spectrum`` per rad/s:
+        the variance (covariance) of a PSD (cross-PSD)."""
+        if self.case.analysis.quadrature == "spacing":
+            # one weight: the sum times the spacing, as the paper writes it
+            uniform: np.ndarray = spectrum.sum(axis=-1) * self.d_omega
+            return uniform
+        out: np.ndarray = spectrum @ self.weights
+        return out
 
     def pem_bytes(self) -> int:
         """Memory the PEM result needs, bytes: one complex value an output, time and frequency

@@ -334,9 +334,9 @@ def comfort_safety_figure(
 ) -> Any:
     """Ride comfort and running safety of a run (:mod:`pemtrack.assess`): the Wk and Wb weighted
     RMS along the run on the car body floor above each bogie centre and at the centre (left),
-    Sperling's ride index Wz at the same points (middle), and the probability that ``|force|`` exceeds a level in the observation window against the level
-    (right; PEM as a curve, Monte Carlo, where its samples of ``force`` were kept, as points with
-    binomial standard errors)."""
+    Sperling's ride index Wz at the same points (middle), and the probability that ``|force|``
+    exceeds a level in the observation window against the level (right; PEM as a curve, Monte
+    Carlo, where its samples of ``force`` were kept, as points with binomial standard errors)."""
     from . import assess
 
     plt = _plt()

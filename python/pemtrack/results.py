@@ -216,11 +216,12 @@ class PemResult(_Axes):
         return s * factor if per == "Hz" else s
 
     def sd(self, name: str) -> np.ndarray:
-        """Standard deviation ``σ(t) = sqrt(Σ_k |ũ(ω_k, t)|² Δω)``, shape ``(n_time,)``."""
+        """Standard deviation ``σ(t) = sqrt(Σ_k |ũ(ω_k, t)|² w_k)``, shape ``(n_time,)`` (``w_k``
+        the quadrature weights, ``analysis.quadrature``)."""
         if self.stored_sd is not None:
             stored: np.ndarray = self.stored_sd[self._spec(name)[0]]
             return stored
-        out: np.ndarray = np.sqrt(self.psd(name, per="rad/s").sum(axis=1) * self.plan.d_omega)
+        out: np.ndarray = np.sqrt(self.plan.integrate(self.psd(name, per="rad/s")))
         return out
 
     def summary(self) -> SummaryTable:

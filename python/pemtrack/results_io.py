@@ -6,7 +6,8 @@ The file follows the CF conventions (``Conventions = "CF-1.10"``) and needs the 
 * dimensions ``time``, ``frequency`` (PEM), ``sample`` and ``step`` (Monte Carlo), each with a
   coordinate variable: ``time`` (s), ``frequency`` (Hz), ``sample`` (the sample index), ``step``
   (the time step index, with ``step_time`` in s); ``position`` (m, the leading wheel's) along
-  ``time``; ``output`` and ``output_unit`` list the outputs in run order;
+  ``time``; ``frequency_weight`` (Hz, PEM) the quadrature weight of each frequency point,
+  ``sd² = Σ_k psd_k w_k``; ``output`` and ``output_unit`` list the outputs in run order;
 * one variable per output and quantity, named ``<quantity>_<output>`` (``@x`` becomes ``_at_x``,
   a decimal point ``p``), with a UDUNITS ``units`` string, a ``long_name`` in words and the
   pemtrack name in ``output``:
@@ -20,13 +21,18 @@ The file follows the CF conventions (``Conventions = "CF-1.10"``) and needs the 
     ``samples_<output>`` ``(time, sample)``, and the loss-of-contact counts ``exceed_steps``
     ``(sample,)`` and ``exceed_per_step`` ``(step,)``;
 
+* optionally (``pemtrack run`` writes it into ``pem.nc``) the comfort and safety table along the
+  dimension ``assessment``: ``assessment`` (the quantity in words), ``assessment_value`` and
+  ``assessment_unit`` (:func:`load_assessment`);
+
 * every array compressed (zlib, shuffle) with HDF5 chunk checksums (fletcher32), so that a
   flipped byte is found when the file is read;
 * global attributes: ``title``, ``source`` (pemtrack version), ``history``, ``date_created``,
   ``references``, ``pemtrack_format``, ``result_kind``, ``case_toml`` (the whole case as a case
   file: how :func:`load_result` rebuilds the run), every case parameter as ``case.<path>``, the
-  observation window, ``d_omega``, the run's ``wall_time`` and ``pemtrack_sha256``, a SHA-256
-  checksum over the case and every array with its name.
+  observation window, ``d_omega`` (the spacing of the frequency points), the run's
+  ``wall_time`` and ``pemtrack_sha256``, a SHA-256 checksum over the case and every array with
+  its name (and the assessment).
 
 :func:`save_result` writes a temporary file in the target folder and renames it when complete:
 an interrupted or failed write leaves nothing behind. :func:`load_result` checks the layout
@@ -42,8 +48,10 @@ import datetime
 import hashlib
 import os
 import signal
+import sys
 import tempfile
 import threading
+import time
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
@@ -67,7 +75,7 @@ __all__ = [
 ]
 
 #: Version of the file layout, stored as the ``pemtrack_format`` attribute.
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 
 #: What the ``comment`` of a float32 PSD says about its precision.
 PSD_PRECISION = "stored as float32: relative rounding error at most 2^-24 = 6.0e-8 of each value"
@@ -276,6 +284,14 @@ def _axes(res: PemResult | MonteCarloResult) -> list[tuple[str, tuple[str, ...],
     ]
     if isinstance(res, PemResult):
         axes.append(("frequency", ("frequency",), p.frequency, {"units": "Hz", "long_name": "frequency"}))
+        axes.append(
+            (
+                "frequency_weight",
+                ("frequency",),
+                p.weights / (2 * np.pi),
+                {"units": "Hz", "long_name": "quadrature weight of each frequency point: sd² = Σ_k psd_k w_k"},
+            )
+        )
     else:
         axes.append(
             (
@@ -324,7 +340,10 @@ def _global_attrs(res: PemResult | MonteCarloResult, digest: str) -> dict[str, A
     }
     if isinstance(res, PemResult):
         attrs["d_omega"] = float(p.d_omega)
-        attrs["d_omega_note"] = "quadrature weight of each frequency point, rad/s: sd² = Σ_k PSD_k(per rad/s) Δω"
+        attrs["d_omega_note"] = (
+            "spacing of the frequency points, rad/s; each point's quadrature weight is the variable frequency_weight "
+            "(case.analysis.quadrature)"
+        )
     else:
         attrs["n_samples"] = np.int64(res.n_samples)
         attrs["seed"] = str(res.seed)  # up to 2**64 - 1
@@ -351,7 +370,9 @@ def _assessment_rows(rows: Sequence[Mapping[str, Any]] | None) -> tuple[list[str
     if rows is None:
         return None
     if isinstance(rows, (str, bytes, Mapping)) or not isinstance(rows, Sequence):
-        raise TypeError(f"assessment: must be a sequence of rows {{'quantity', 'value', 'unit'}}, got {type(rows).__name__}")
+        raise TypeError(
+            f"assessment: must be a sequence of rows {{'quantity', 'value', 'unit'}}, got {type(rows).__name__}"
+        )
     quantities, values, units = [], [], []
     for i, row in enumerate(rows):
         if not isinstance(row, Mapping) or not {"quantity", "value", "unit"} <= set(row):
@@ -414,6 +435,22 @@ def save_result(
     attrs = _global_attrs(res, h.hexdigest())
     if isinstance(res, PemResult):
         attrs["pseudo"] = np.int32(1 if with_pseudo else 0)
+    with _netcdf_use():
+        _write(nc, res, path, folder, attrs, axes, arrays, rows, complevel)
+
+
+def _write(
+    nc: Any,
+    res: PemResult | MonteCarloResult,
+    path: str,
+    folder: str,
+    attrs: dict[str, Any],
+    axes: list[tuple[str, tuple[str, ...], np.ndarray, dict[str, Any]]],
+    arrays: list[tuple[str, tuple[str, ...], np.ndarray, dict[str, Any]]],
+    rows: tuple[list[str], np.ndarray, list[str]] | None,
+    complevel: int,
+) -> None:
+    """Writes the file under a temporary name and renames it (see :func:`save_result`)."""
     fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".part", dir=folder)
     os.close(fd)
     ds: Any = None
@@ -609,6 +646,7 @@ def _read(r: _Reader) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]
     if kind == "PemResult":
         n_f = len(p.frequency)
         axis("frequency", ("frequency",), p.frequency)
+        axis("frequency_weight", ("frequency",), p.weights / (2 * np.pi))
         with_pseudo = int(r.attr("pseudo")) == 1
         psd = np.empty((n_out, n_t, n_f), np.float32)
         sd = np.empty((n_out, n_t))
@@ -670,7 +708,9 @@ def _read(r: _Reader) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]
         units = r.strings("assessment_unit", n_a, "assessment")
         values = r.var("assessment_value", ("assessment",), (n_a,))
         _digest_assessment(h, quantities, values, units)
-        rows = [{"quantity": q, "value": float(v), "unit": u} for q, v, u in zip(quantities, values, units)]
+        rows = [
+            {"quantity": q, "value": float(v), "unit": u} for q, v, u in zip(quantities, values, units, strict=True)
+        ]
     if h.hexdigest() != str(r.attr("pemtrack_sha256")):
         raise r.fail(
             "edited pemtrack result file: its checksum (pemtrack_sha256) does not match the case and arrays it holds"
@@ -696,6 +736,78 @@ def load_assessment(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     return _load(path)[1]
 
 
+#: Seconds a forked reader gets to parse a file (plus one per 10 MB) before the file is called
+#: damaged: the HDF5 library can loop forever, or crash, on some corrupt metadata.
+READ_TIMEOUT_S = 30.0
+
+
+def _probe(path: str) -> None:
+    """Reads every attribute and variable of ``path`` in a forked child first (Linux), so that a
+    file on which the HDF5 library hangs or crashes is refused with a ResultFileError instead of
+    hanging or killing this process. Errors the library reports are left to the real read."""
+    if not sys.platform.startswith("linux") or _in_netcdf_elsewhere():
+        return
+    timeout = READ_TIMEOUT_S + os.path.getsize(path) / 10e6
+    pid = os.fork()
+    if pid == 0:  # the child: parse and exit, no Python clean-up
+        code = 1
+        try:
+            with _nc().Dataset(path, "r") as ds:
+                for a in ds.ncattrs():
+                    ds.getncattr(a)
+                for v in ds.variables.values():
+                    v.set_auto_maskandscale(False)
+                    v[...]
+            code = 0
+        finally:
+            os._exit(code)
+    deadline = time.monotonic() + timeout
+    try:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            if time.monotonic() > deadline:
+                raise ResultFileError(
+                    f"{path}: damaged pemtrack result file: the NetCDF/HDF5 library did not finish reading it in "
+                    f"{timeout:.0f} s (corrupt file metadata)"
+                )
+            time.sleep(0.005)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        raise
+    if os.WIFSIGNALED(status):
+        raise ResultFileError(
+            f"{path}: damaged pemtrack result file: the NetCDF/HDF5 library crashed reading it "
+            f"(signal {os.WTERMSIG(status)}; corrupt file metadata)"
+        )
+
+
+def _in_netcdf_elsewhere() -> bool:
+    """Whether another thread is inside pemtrack's NetCDF calls now: a fork would copy the
+    library's lock held, and the child would wait on it."""
+    return _NETCDF_USERS > 0
+
+
+#: Threads of this process inside pemtrack's NetCDF calls (:func:`save_result`, :func:`_load`).
+_NETCDF_USERS = 0
+_NETCDF_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _netcdf_use() -> Iterator[None]:
+    global _NETCDF_USERS
+    with _NETCDF_LOCK:
+        _NETCDF_USERS += 1
+    try:
+        yield
+    finally:
+        with _NETCDF_LOCK:
+            _NETCDF_USERS -= 1
+
+
 def _load(path: str | os.PathLike[str]) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]]]:
     nc = _nc()
     path = os.fspath(path)
@@ -703,6 +815,12 @@ def _load(path: str | os.PathLike[str]) -> tuple[PemResult | MonteCarloResult, l
         raise FileNotFoundError(f"{path}: no such file")
     if os.path.isdir(path):
         raise IsADirectoryError(f"{path}: a folder, not a pemtrack result file")
+    _probe(path)
+    with _netcdf_use():
+        return _load_checked(nc, path)
+
+
+def _load_checked(nc: Any, path: str) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]]]:
     try:
         ds = nc.Dataset(path, "r")
     except (OSError, RuntimeError, ValueError) as e:
