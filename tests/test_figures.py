@@ -117,8 +117,13 @@ def test_the_comfort_and_safety_figure(runs):
     res, mc, _ = runs
     fig = plotting.comfort_safety_figure(res, mc)
     check_figure(fig)
-    left, right = fig.axes
+    left, middle, right = fig.axes
     assert left.get_ylim()[0] == 0 and len(left.lines) == 6  # Wk and Wb at three floor points
+    # Sperling's Wz at the three floor points, the curves those of assess.sperling
+    assert middle.get_ylim()[0] == 0 and len(middle.lines) == 3
+    np.testing.assert_allclose(
+        middle.lines[0].get_ydata(), assess.sperling(res, assess.floor_point(8.75)).value, rtol=1e-12
+    )
     assert right.get_yscale() == "log" and right.get_ylim()[1] <= 1.05
     # the PEM curve is the exceedance probability of the plotted levels
     line = right.lines[0]
