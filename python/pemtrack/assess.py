@@ -425,9 +425,11 @@ class _RationalWeighting:
 
     def zpk(self) -> tuple[np.ndarray, np.ndarray, float]:
         scale = 2 * math.pi
+        # descending powers of s, the leading zeros of the numerator dropped
         num = [c / scale**i for i, c in enumerate(self.numerator)][::-1]
         den = [c / scale**i for i, c in enumerate(self.denominator)][::-1]
-        num = np.trim_zeros(np.asarray(num), "f")
+        while num and num[0] == 0:
+            num.pop(0)
         zeros, poles = np.roots(num), np.roots(den)
         gain = num[0] / den[0]
         return zeros.astype(complex), poles.astype(complex), float(gain)
@@ -591,7 +593,7 @@ def sperling(res: Result, name: str, method: str | None = None) -> RideIndex:
 
     Form: Sperling's index of a harmonic of amplitude ``A`` (cm/s²) at ``f`` (Hz) is
     ``Wz = 0.896 (A³ F(f) / f)^0.1`` with the frequency correction ``F`` (Sperling & Betzhold
-    1956; Garg & Dukkipati 1984, §12); for a random response it is computed, as Förstberg (2000)
+    1956; Garg & Dukkipati 1984); for a random response it is computed, as Förstberg (2000)
     gives it, from the RMS ``a_B`` of the acceleration weighted by
     ``B_s(f) = 0.588 sqrt[(1.911 f² + (0.25 f²)²) / ((1 − 0.277 f²)² + (1.563 f − 0.0368 f³)²)]``:
     ``Wz = (2·10⁴ a_B²)^0.15 = 4.42 a_B^0.3`` (a_B in m/s²). For one harmonic the two agree
