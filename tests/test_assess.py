@@ -149,7 +149,7 @@ def _sperling_harmonic(amplitude_cm: float, f: float) -> float:
 
 def test_sperling_index_of_a_harmonic_against_sperlings_formula() -> None:
     # the weighted form Wz = (2·10⁴ a_B²)^0.15 against Sperling's amplitude formula: B_s is a fit
-    # of 0.896^(10/3) (F/f)^(1/3); measured agreement 0.5 % at 2-5 Hz, 3.5 % at 0.5 Hz, 5.2 % at 20 Hz
+    # of 0.896^(10/3) (F/f)^(1/3); measured agreement 0.7 % at 2-5 Hz, 3.5 % at 0.5 Hz, 5.2 % at 20 Hz
     for f_target, tol in ((0.5, 0.04), (1.0, 0.02), (2.0, 0.01), (4.0, 0.01), (5.0, 0.01), (8.0, 0.015),
                           (12.0, 0.03), (20.0, 0.055)):  # fmt: skip
         probe = _synthetic(np.array([1.0]), np.array([0]))

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import textwrap
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -298,25 +299,18 @@ def test_an_edited_case_is_refused(tmp_path, pem_file):
         pt.load_result(path)
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the forked reader runs on Linux")
 @pytest.mark.parametrize("failure", ["hang", "crash"])
 def test_a_file_the_library_hangs_or_crashes_on_is_refused(pem_file, monkeypatch, failure):
     # corrupt HDF5 metadata can make the library loop forever or crash (a mutated file of the
-    # fuzz test below did hang it); the file is parsed in a forked child first, which stands in
-    # for the library here
+    # fuzz test below did hang it); the file is parsed in a separate interpreter first, whose
+    # script here stands in for the library doing so
     from pemtrack import results_io
 
-    real, parent = results_io._nc(), os.getpid()
-
-    class Library:
-        def Dataset(self, *args, **kwargs):
-            if os.getpid() != parent:  # the child only
-                if failure == "hang":
-                    time.sleep(3600)
-                os.kill(os.getpid(), signal.SIGKILL)  # as a crash ends it (SIGKILL: no fault handler output)
-            return real.Dataset(*args, **kwargs)
-
-    monkeypatch.setattr(results_io, "_nc", Library)
+    script = {
+        "hang": "import time; time.sleep(3600)",
+        "crash": "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)",
+    }[failure]
+    monkeypatch.setattr(results_io, "_PROBE", script)
     monkeypatch.setattr(results_io, "READ_TIMEOUT_S", 1.0)
     t0 = time.monotonic()
     with pytest.raises(ResultFileError, match="did not finish reading it" if failure == "hang" else "crashed"):
@@ -326,11 +320,30 @@ def test_a_file_the_library_hangs_or_crashes_on_is_refused(pem_file, monkeypatch
     _same_axes(pt.load_result(pem_file), pt.load_result(pem_file))  # and a sound file still loads
 
 
+def test_files_of_layout_2_still_load():
+    # written by the previous layout (no frequency_weight, no case.analysis.quadrature): the same
+    # numbers as this version's runs of the case they hold
+    data = os.path.join(os.path.dirname(__file__), "data")
+    pem = pt.load_result(os.path.join(data, "layout2_pem.nc"))
+    mc = pt.load_result(os.path.join(data, "layout2_mc.nc"))
+    assert pem.case.analysis.quadrature == "spacing" and pt.load_assessment(os.path.join(data, "layout2_pem.nc")) == []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        now = pt.pem(pem.case, outputs=pem.outputs)
+        again = pt.monte_carlo(mc.case, mc.n_samples, seed=mc.seed, outputs=mc.outputs, keep=mc.kept)
+    for name in pem.outputs:
+        np.testing.assert_allclose(pem.psd(name), now.psd(name), rtol=F32, atol=0)
+        np.testing.assert_array_equal(pem.sd(name), now.sd(name))
+    for name in mc.outputs:
+        np.testing.assert_array_equal(mc.sd(name), again.sd(name))
+    np.testing.assert_array_equal(mc.samples("wheel_rail_force_1"), again.samples("wheel_rail_force_1"))
+
+
 def test_another_layout_version_is_refused(tmp_path, pem_file):
     path = _copy(pem_file, tmp_path)
     with netCDF4.Dataset(path, "a") as ds:
         ds.pemtrack_format = np.int32(1)
-    with pytest.raises(ResultFileError, match=f"layout version 1; this pemtrack .* reads version {FORMAT_VERSION}"):
+    with pytest.raises(ResultFileError, match=r"layout version 1; this pemtrack \(3\) reads versions 2, 3"):
         pt.load_result(path)
 
 

@@ -92,6 +92,9 @@ def _check_name(name: Any) -> str:
 
 _FLOOR_QUANTITIES = ("displacement", "velocity", "acceleration")
 
+#: The unit of the rate of an output in a unit (beyond these: ``<unit>/s``).
+_RATE_UNITS = {"m": "m/s", "m/s": "m/s²", "rad": "rad/s", "rad/s": "rad/s²", "N": "N/s"}
+
 #: A quantity and the stored output that is its exact time derivative.
 _NEXT = {"_displacement": "_velocity", "_velocity": "_acceleration"}
 
@@ -141,10 +144,8 @@ def _ddt(x: np.ndarray, dt: float) -> np.ndarray:
     return d
 
 
-def _holds(res: Result, name: str) -> bool:
-    """Whether ``res`` holds the histories of ``name`` (PEM: computed; Monte Carlo: kept), a
-    floor point counting when it holds both of its parts."""
-    held = res.outputs if isinstance(res, PemResult) else res.kept
+def _holds(res: Result, name: str, held: set[str]) -> bool:
+    """Whether ``name`` is among ``held``, a floor point counting when both of its parts are."""
     if name.startswith(_FLOOR):
         try:
             bounce, pitch, _ = _floor_parts(res, name)
@@ -160,14 +161,23 @@ def exact_rate(res: Result, name: str) -> str | None:
     ``car_body_floor_velocity@8.75`` → ``car_body_floor_acceleration@8.75``, a track force →
     its stored ``..._rate``."""
     _check_result(res)
-    name = _check_name(name)
-    if _holds(res, name + _RATE):
+    return _exact_rate(res, _check_name(name), set(res.outputs if isinstance(res, PemResult) else res.kept))
+
+
+def _exact_rate(res: Result, name: str, held: set[str]) -> str | None:
+    """:func:`exact_rate` among the names ``held`` (PEM's outputs, or Monte Carlo's kept or
+    computed ones)."""
+    if _holds(res, name + _RATE, held):
         return name + _RATE
     for q, dq in _NEXT.items():
         if q in name:
             head, _, tail = name.rpartition(q)
-            if _holds(res, head + dq + tail):
+            if _holds(res, head + dq + tail, held):
                 return head + dq + tail
+    if name.endswith(_RATE) and name not in held:  # a rate of a rate: the rate of the base's exact rate
+        inner = _exact_rate(res, name[: -len(_RATE)], held)
+        if inner is not None and inner != name:
+            return _exact_rate(res, inner, held)
     return None
 
 
@@ -231,7 +241,10 @@ def unit(res: Result, name: str) -> str:
         return res.unit(name)
     if name.endswith(_RATE):
         exact = exact_rate(res, name[: -len(_RATE)])
-        return unit(res, exact) if exact is not None else f"{unit(res, name[: -len(_RATE)])}/s"
+        if exact is not None:
+            return unit(res, exact)
+        base = unit(res, name[: -len(_RATE)])
+        return _RATE_UNITS.get(base, f"{base}/s")
     if name.startswith(_FLOOR):
         return res.unit(_floor_parts(res, name)[0])
     return res.unit(name)
@@ -241,6 +254,11 @@ def _var(res: Result, name: str) -> np.ndarray:
     if isinstance(res, PemResult):
         v: np.ndarray = res.plan.integrate(np.abs(pseudo(res, name)) ** 2)
         return v
+    if name.endswith(_RATE) and name not in res.kept:
+        # an exact rate the run computed but did not keep: its ensemble SD
+        exact = _exact_rate(res, name[: -len(_RATE)], set(res.outputs))
+        if exact is not None and exact not in res.kept and not exact.startswith(_FLOOR):
+            name = exact
     if name in res.outputs and name not in res.kept:
         return res.sd(name) ** 2
     s = samples(res, name)
@@ -276,8 +294,9 @@ def correlation(res: Result, a: str, b: str) -> np.ndarray:
 
 def spectral_moments(res: Result, name: str) -> dict[str, np.ndarray]:
     """Spectral moments of the one-sided evolutionary PSD over time, ``λ_i(t) = Σ_k ω_k^i
-    S(ω_k, t) Δω`` (ω in rad/s) for i = 0, 1, 2, and Vanmarcke's bandwidth ``q = sqrt(1 −
-    λ1²/(λ0 λ2))`` (0 for a single frequency, 1 in the broad-band limit).
+    S(ω_k, t) w_k`` (ω in rad/s, ``w_k`` the quadrature weights) for i = 0, 1, 2, and
+    Vanmarcke's bandwidth ``q = sqrt(1 − λ1²/(λ0 λ2))`` (0 for a single frequency, 1 in the
+    broad-band limit).
 
     From Monte Carlo, the ensemble moments that equal them for a process whose spectrum varies
     slowly in time: ``λ0 = E[y²]``, ``λ1 = E[y ĥ̇]``, ``λ2 = E[ẏ²]``, ``ĥ`` the Hilbert transform of
@@ -286,7 +305,7 @@ def spectral_moments(res: Result, name: str) -> dict[str, np.ndarray]:
     many periods of the response: ``λ1`` of a response slower than the run (the car body on a
     short track) is not meaningful, nor are values near the ends of the run; where the
     moving contact modulates the response, ``E[ẏ²]`` also holds the envelope's rate (as
-    ``sd(res, name + '_rate')²`` from PEM does), which ``Σ ω² S Δω`` leaves out.
+    ``sd(res, name + '_rate')²`` from PEM does), which ``Σ_k ω_k² S w_k`` leaves out.
     """
     _check_result(res)
     name = _check_name(name)
@@ -331,7 +350,7 @@ def coherence(res: Result, a: str, b: str, window: bool = True, method: str | No
     ``method='fourier'`` (the only one for Monte Carlo, and available for PEM) uses the spectra
     of the window's Hann-tapered Fourier transforms ``Y(ω) = Σ_t h(t) y(t) e^{-iωt} Δt``,
     ``S_ab = E[conj(Y_a) Y_b]``. Monte Carlo averages over the samples. PEM gives the expectation
-    exactly: ``S_ab = ½ Σ_j Δω (conj(A_aj) A_bj + conj(B_aj) B_bj)``, with ``A_aj`` the transform
+    exactly: ``S_ab = ½ Σ_j w_j (conj(A_aj) A_bj + conj(B_aj) B_bj)``, with ``A_aj`` the transform
     of the pseudo response ``ũ_aj(t)`` and ``B_aj`` that of its conjugate. The resolution is that
     of the window, about ``2/T`` Hz for a window of ``T`` s. Monte Carlo's estimate is biased up
     by about ``(1 − γ²)²/N`` and has a standard error of about ``√2 γ (1 − γ²)/√N`` (N samples).
@@ -527,7 +546,7 @@ def _weighted_square(res: Result, name: str, weighting: str, method: str | None)
     _check_result(res)
     name = _check_name(name)
     _weighting_params(weighting)
-    if not unit(res, name).startswith("m/s²"):
+    if unit(res, name) != "m/s²":
         raise ValueError(f"name: a weighted RMS needs an acceleration in m/s², {name!r} is in {unit(res, name)}")
     if method is None:
         method = "frequency" if isinstance(res, PemResult) else "time"
@@ -551,7 +570,7 @@ def weighted_rms(res: Result, name: str, weighting: str = "Wk", method: str | No
     """Frequency-weighted RMS ``a_w(t)`` of an acceleration output (m/s²), ISO 2631-1 'Wk',
     ISO 2631-4 'Wb', EN 12299's 'Wb_en12299' or Sperling's 'Bs' (:data:`WEIGHTINGS`).
 
-    From PEM with ``method='frequency'`` (the default): ``a_w²(t) = Σ_k |W(f_k)|² S(ω_k, t) Δω``
+    From PEM with ``method='frequency'`` (the default): ``a_w²(t) = Σ_k |W(f_k)|² S(ω_k, t) w_k``
     with the analog ``|W|`` — the weighting filter in its steady state, as for a stationary
     record. With ``method='time'`` (and always from Monte Carlo) the weighting is the causal
     digital filter started from rest, applied along time to each pseudo response (to each
@@ -618,7 +637,8 @@ EN12299_FACTOR = 6.0
 class ComfortContribution:
     """EN 12299's vertical contribution to the mean comfort index, ``value = 6 a_ZP95`` (the
     index is dimensionless; ``a_zp95`` in m/s²), from ``intervals`` intervals of ``interval`` s
-    (``short``: the window is shorter than one interval, which is then the window)."""
+    (the interval asked for, rounded to the output step; ``short``: the window is shorter than
+    one interval, which is then the window, ``interval`` its length)."""
 
     value: float
     a_zp95: float
@@ -652,7 +672,7 @@ def en12299_vertical(res: Result, name: str, interval: float = 5.0) -> ComfortCo
     n_per = len(w) if short else n_per
     blocks = sq[w[: n_int * n_per]].reshape(n_int, n_per, *sq.shape[1:]).mean(axis=1)
     a95 = float(np.percentile(np.sqrt(blocks), 95))
-    return ComfortContribution(EN12299_FACTOR * a95, a95, float(interval), n_int, bool(short))
+    return ComfortContribution(EN12299_FACTOR * a95, a95, n_per * _dt_out(res), n_int, bool(short))
 
 
 def weighting_sq(name: str, frequency: np.ndarray) -> np.ndarray:
@@ -957,14 +977,15 @@ def comfort_safety_rows(res: Result) -> list[dict[str, Any]]:
         lc = cars_of(res.case.vehicle)[0].bogie_centre_distance / 2  # car 1's floor (a train's first car)
         for a in (lc, 0.0, -lc):
             point = floor_point(a)
-            for wname in ("Wk", "Wb"):
+            for wname, words in (("Wk", "Wk (ISO 2631-1)"), ("Wb", "Wb (ISO 2631-4)")):
                 v = weighted_rms(res, point, wname).window
-                rows.append({"quantity": f"{wname} RMS, floor @ {a:+g} m", "value": v, "unit": "m/s²"})
-            rows.append(
-                {"quantity": f"Wz (Sperling), floor @ {a:+g} m", "value": sperling(res, point).window, "unit": "-"}
-            )
+                rows.append({"quantity": f"{words} RMS, floor @ {a:+g} m", "value": v, "unit": "m/s²"})
+            wz = sperling(res, point).window
+            rows.append({"quantity": f"Wz (Sperling), floor @ {a:+g} m", "value": wz, "unit": "-"})
             en = en12299_vertical(res, point)
-            rows.append({"quantity": f"EN 12299 6·a_ZP95, floor @ {a:+g} m", "value": en.value, "unit": "-"})
+            # a window shorter than the standard's 5 s interval: 6 times the window's RMS
+            what = "6·a_w (window < 5 s)" if en.short else "6·a_ZP95"
+            rows.append({"quantity": f"EN 12299 {what}, floor @ {a:+g} m", "value": en.value, "unit": "-"})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for j in range(1, len(res.case.contact.wheel_loads(res.case.vehicle)) + 1):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import re
 import shutil
@@ -230,6 +231,10 @@ def _comfort_safety(res: Any) -> tuple[list[dict[str, Any]], str]:
     from .report import format_table
 
     rows = assess.comfort_safety_rows(res)
+    undefined = [r["quantity"] for r in rows if not math.isfinite(r["value"])]
+    if undefined:  # e.g. a response with zero SD: printed, not stored in the results file
+        _say(f"comfort and safety: undefined (not stored): {', '.join(undefined)}")
+        rows = [r for r in rows if math.isfinite(r["value"])]
     text = format_table(
         [("quantity", "quantity", "<33"), ("value", "value", "11.4g"), ("unit", "unit", "<5")],
         rows,

@@ -48,10 +48,10 @@ import datetime
 import hashlib
 import os
 import signal
+import subprocess
 import sys
 import tempfile
 import threading
-import time
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
@@ -76,6 +76,13 @@ __all__ = [
 
 #: Version of the file layout, stored as the ``pemtrack_format`` attribute.
 FORMAT_VERSION = 3
+
+#: Layout versions :func:`load_result` reads: 2 lacks ``frequency_weight``, the assessment and
+#: the case attribute ``case.analysis.quadrature`` (its points carried the spacing, the default).
+READABLE_VERSIONS = (2, 3)
+
+#: Case attributes a version-2 file lacks, with the value its case then has.
+_NEW_IN_3 = {"case.analysis.quadrature": "spacing"}
 
 #: What the ``comment`` of a float32 PSD says about its precision.
 PSD_PRECISION = "stored as float32: relative rounding error at most 2^-24 = 6.0e-8 of each value"
@@ -367,8 +374,8 @@ def _sigint_deferred() -> Iterator[None]:
 
 def _assessment_rows(rows: Sequence[Mapping[str, Any]] | None) -> tuple[list[str], np.ndarray, list[str]] | None:
     """``(quantities, values, units)`` of assessment rows, checked."""
-    if rows is None:
-        return None
+    if rows is None or (isinstance(rows, Sequence) and not isinstance(rows, (str, bytes)) and len(rows) == 0):
+        return None  # nothing to store
     if isinstance(rows, (str, bytes, Mapping)) or not isinstance(rows, Sequence):
         raise TypeError(
             f"assessment: must be a sequence of rows {{'quantity', 'value', 'unit'}}, got {type(rows).__name__}"
@@ -435,8 +442,7 @@ def save_result(
     attrs = _global_attrs(res, h.hexdigest())
     if isinstance(res, PemResult):
         attrs["pseudo"] = np.int32(1 if with_pseudo else 0)
-    with _netcdf_use():
-        _write(nc, res, path, folder, attrs, axes, arrays, rows, complevel)
+    _write(nc, res, path, folder, attrs, axes, arrays, rows, complevel)
 
 
 def _write(
@@ -563,8 +569,10 @@ class _Reader:
         return [str(s) for s in values.tolist()]
 
 
-def _check_case_attrs(r: _Reader, case: Case) -> None:
+def _check_case_attrs(r: _Reader, case: Case, version: int) -> None:
     for key, want in _case_attrs(case).items():
+        if version == 2 and key in _NEW_IN_3 and key not in r.ds.ncattrs() and want == _NEW_IN_3[key]:
+            continue
         if key not in r.ds.ncattrs():
             raise r.fail(f"damaged or edited pemtrack result file: the attribute {key!r} is missing")
         got = r.ds.getncattr(key)
@@ -585,11 +593,12 @@ def _read(r: _Reader) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]
     if "pemtrack_format" not in ds.ncattrs() or "result_kind" not in ds.ncattrs():
         raise r.fail("not a pemtrack result file (it has no pemtrack_format / result_kind attributes)")
     version = ds.getncattr("pemtrack_format")
-    if isinstance(version, str) or np.ndim(version) != 0 or int(version) != FORMAT_VERSION:
+    if isinstance(version, str) or np.ndim(version) != 0 or int(version) not in READABLE_VERSIONS:
         raise r.fail(
             f"a pemtrack result file of layout version {_plain(version)!r}; this pemtrack ({FORMAT_VERSION}) reads "
-            f"version {FORMAT_VERSION} only: write it again with this version"
+            f"versions {', '.join(map(str, READABLE_VERSIONS))}: write it again with this version"
         )
+    version = int(version)
     kind = ds.getncattr("result_kind")
     if kind not in ("PemResult", "MonteCarloResult"):
         raise r.fail(f"damaged or edited pemtrack result file: result_kind = {kind!r}")
@@ -598,7 +607,7 @@ def _read(r: _Reader) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]
         case: Case = case_from_toml(str(text))
     except (ValueError, TypeError) as e:
         raise r.fail(f"damaged or edited pemtrack result file: its case_toml is not a valid case: {e}") from e
-    _check_case_attrs(r, case)
+    _check_case_attrs(r, case, version)
     if "output" not in ds.dimensions:
         raise r.fail("damaged or edited pemtrack result file: the output dimension is missing")
     n_out = len(ds.dimensions["output"])
@@ -646,7 +655,8 @@ def _read(r: _Reader) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]
     if kind == "PemResult":
         n_f = len(p.frequency)
         axis("frequency", ("frequency",), p.frequency)
-        axis("frequency_weight", ("frequency",), p.weights / (2 * np.pi))
+        if version >= 3:
+            axis("frequency_weight", ("frequency",), p.weights / (2 * np.pi))
         with_pseudo = int(r.attr("pseudo")) == 1
         psd = np.empty((n_out, n_t, n_f), np.float32)
         sd = np.empty((n_out, n_t))
@@ -736,76 +746,48 @@ def load_assessment(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     return _load(path)[1]
 
 
-#: Seconds a forked reader gets to parse a file (plus one per 10 MB) before the file is called
-#: damaged: the HDF5 library can loop forever, or crash, on some corrupt metadata.
+#: Seconds the reader in a separate interpreter gets to parse a file (plus one per 10 MB) before
+#: the file is called damaged: the HDF5 library can loop forever, or crash, on corrupt metadata.
 READ_TIMEOUT_S = 30.0
+
+#: What that reader runs: every attribute and variable read; exit 3 on an error the library
+#: reports (left to the real read to describe).
+_PROBE = """
+import sys
+try:
+    import netCDF4
+    with netCDF4.Dataset(sys.argv[1], "r") as ds:
+        for a in ds.ncattrs():
+            ds.getncattr(a)
+        for v in ds.variables.values():
+            v.set_auto_maskandscale(False)
+            v[...]
+except Exception:
+    sys.exit(3)
+"""
 
 
 def _probe(path: str) -> None:
-    """Reads every attribute and variable of ``path`` in a forked child first (Linux), so that a
-    file on which the HDF5 library hangs or crashes is refused with a ResultFileError instead of
-    hanging or killing this process. Errors the library reports are left to the real read."""
-    if not sys.platform.startswith("linux") or _in_netcdf_elsewhere():
-        return
+    """Parses ``path`` in a fresh Python interpreter first, so that a file on which the HDF5
+    library hangs or crashes is refused with a :class:`ResultFileError` instead of hanging or
+    killing this process (a fresh process: a fork would copy the locks of this one's threads)."""
     timeout = READ_TIMEOUT_S + os.path.getsize(path) / 10e6
-    pid = os.fork()
-    if pid == 0:  # the child: parse and exit, no Python clean-up
-        code = 1
-        try:
-            with _nc().Dataset(path, "r") as ds:
-                for a in ds.ncattrs():
-                    ds.getncattr(a)
-                for v in ds.variables.values():
-                    v.set_auto_maskandscale(False)
-                    v[...]
-            code = 0
-        finally:
-            os._exit(code)
-    deadline = time.monotonic() + timeout
     try:
-        while True:
-            done, status = os.waitpid(pid, os.WNOHANG)
-            if done:
-                break
-            if time.monotonic() > deadline:
-                raise ResultFileError(
-                    f"{path}: damaged pemtrack result file: the NetCDF/HDF5 library did not finish reading it in "
-                    f"{timeout:.0f} s (corrupt file metadata)"
-                )
-            time.sleep(0.005)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-        raise
-    if os.WIFSIGNALED(status):
+        done = subprocess.run(
+            [sys.executable, "-c", _PROBE, path], timeout=timeout, capture_output=True, stdin=subprocess.DEVNULL
+        )
+    except subprocess.TimeoutExpired:
+        raise ResultFileError(
+            f"{path}: damaged pemtrack result file: the NetCDF/HDF5 library did not finish reading it in "
+            f"{timeout:.0f} s (corrupt file metadata)"
+        ) from None
+    except OSError:  # no interpreter could be started (out of processes or memory): read directly
+        return
+    if done.returncode < 0 and done.returncode != -signal.SIGKILL:
         raise ResultFileError(
             f"{path}: damaged pemtrack result file: the NetCDF/HDF5 library crashed reading it "
-            f"(signal {os.WTERMSIG(status)}; corrupt file metadata)"
+            f"(signal {-done.returncode}; corrupt file metadata)"
         )
-
-
-def _in_netcdf_elsewhere() -> bool:
-    """Whether another thread is inside pemtrack's NetCDF calls now: a fork would copy the
-    library's lock held, and the child would wait on it."""
-    return _NETCDF_USERS > 0
-
-
-#: Threads of this process inside pemtrack's NetCDF calls (:func:`save_result`, :func:`_load`).
-_NETCDF_USERS = 0
-_NETCDF_LOCK = threading.Lock()
-
-
-@contextlib.contextmanager
-def _netcdf_use() -> Iterator[None]:
-    global _NETCDF_USERS
-    with _NETCDF_LOCK:
-        _NETCDF_USERS += 1
-    try:
-        yield
-    finally:
-        with _NETCDF_LOCK:
-            _NETCDF_USERS -= 1
 
 
 def _load(path: str | os.PathLike[str]) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]]]:
@@ -816,8 +798,7 @@ def _load(path: str | os.PathLike[str]) -> tuple[PemResult | MonteCarloResult, l
     if os.path.isdir(path):
         raise IsADirectoryError(f"{path}: a folder, not a pemtrack result file")
     _probe(path)
-    with _netcdf_use():
-        return _load_checked(nc, path)
+    return _load_checked(nc, path)
 
 
 def _load_checked(nc: Any, path: str) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]]]:
