@@ -134,6 +134,12 @@ def test_rates_from_the_newmark_states_are_exact() -> None:
     assert assess.exact_rate(res, "rail_acceleration") is None
     assert assess.exact_rate(res, "car_body_pitch_displacement") == "car_body_pitch_velocity"  # held, not computed
     assert assess.exact_rate(res, "wheelset_1_acceleration") is None
+    # a rate of a rate through the held states; a held rate has no further exact rate
+    assert assess.exact_rate(res, "rail_displacement_rate") == "rail_acceleration"
+    assert assess.exact_rate(res, "pad_force_rate") is None
+    assert assess.unit(res, "pad_force_rate_rate") == "N/s/s" and assess.unit(res, "wheelset_1_velocity_rate") == "m/s²"
+    with pytest.raises(ValueError, match="m/s²/s"):  # a jerk is not an acceleration to weight
+        assess.weighted_rms(res, "rail_acceleration_rate")
     mc = pt.monte_carlo(case, 4, seed=1, outputs=outs, keep=["pad_force", "pad_force_rate"])
     y, yd = mc.samples("pad_force"), mc.samples("pad_force_rate")
     np.testing.assert_allclose((y[1:] - y[:-1]) / dt, (yd[1:] + yd[:-1]) / 2, atol=1e-8 * np.abs(yd).max())
