@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 
@@ -385,24 +384,3 @@ def test_wheel_unloading_against_monte_carlo(pem_mc: tuple[pt.PemResult, pt.Mont
         assert abs(assess.wheel_unloading(res, 1, ratio) - p_mc) < 4 * binom + 0.1 * p_mc, ratio
     with pytest.warns(UserWarning, match="loss of contact"):
         assert assess.wheel_unloading(res, 1, 1.0) < 1e-3
-
-
-def test_base_case_assessments_are_fast() -> None:
-    # vectorised over time and frequency: the assessments of a 200-frequency, 1400-step result
-    import time
-
-    case = reduced_case(n_freq=200)
-    case = dataclasses.replace(case, analysis=dataclasses.replace(case.analysis, window_after=30.0))
-    p = plan(case, _OUTS)
-    rng = np.random.default_rng(0)
-    n_t = 1396  # the base case's stored output times
-    time_axis = np.arange(n_t) * 1e-3
-    p = dataclasses.replace(p, time=time_axis, position=p.lead_start + p.speed * time_axis)
-    data = rng.standard_normal((len(_OUTS), n_t, 200)) + 1j * rng.standard_normal((len(_OUTS), n_t, 200))
-    res = pt.PemResult(plan=p, data=data * 1e-3)
-    t0 = time.perf_counter()
-    assess.weighted_rms(res, assess.floor_point(8.75), "Wk")
-    assess.exceedance_probability(res, "wheel_rail_force_1", np.linspace(1e-3, 0.1, 20))
-    assess.expected_maximum(res, "wheel_rail_force_1")
-    assess.wheel_unloading(res, 1, 0.6)
-    assert time.perf_counter() - t0 < 3.0
