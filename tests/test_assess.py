@@ -203,8 +203,9 @@ def test_en12299_vertical_contribution() -> None:
     blocks = np.sqrt(sq[: len(sq) // n * n].reshape(-1, n).mean(axis=1))
     assert c.intervals == len(blocks) > 5 and not c.short
     assert c.a_zp95 == pytest.approx(float(np.percentile(blocks, 95)), rel=1e-12)
-    with pytest.raises(ValueError, match="interval"):
-        assess.en12299_vertical(res, "car_body_acceleration", interval=0)
+    for bad in (0, -1.0, math.inf, math.nan, "5"):
+        with pytest.raises(ValueError, match="interval: must be a finite number of seconds > 0"):
+            assess.en12299_vertical(res, "car_body_acceleration", interval=bad)  # type: ignore[arg-type]
 
 
 def test_bad_input_names_the_parameter() -> None:

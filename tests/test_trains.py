@@ -232,6 +232,7 @@ def test_outputs_are_numbered_from_the_front_and_suffixed_by_car():
     names = [o.name for o in pt.plan(case).outputs]
     assert names[: len(pt.DEFAULT_OUTPUTS)] == list(pt.DEFAULT_OUTPUTS)
     assert {"wheel_rail_force_12", "car_body_acceleration@car2", "car_body_acceleration@car3"} <= set(names)
+    assert {"car_body_pitch_acceleration@car2", "car_body_pitch_acceleration@car3"} <= set(names)
 
 
 def test_bad_trains_are_refused_by_name():
@@ -310,6 +311,32 @@ def test_comfort_and_safety_cover_every_wheel_with_its_own_static_load():
     assert p5 == own and own > car1
     with pytest.raises(ValueError, match=r"wheel: must be an integer in 1\.\.8"):
         assess.wheel_unloading(res, 9, 0.6)
+
+
+def test_ride_comfort_of_every_cars_floor():
+    from pemtrack import assess
+
+    cars = (vehicles.high_speed_motor_car(), vehicles.high_speed_trailer_car())
+    case = train_case(2, n_freq=8, f_max=30.0).replace("vehicle", pt.Train(cars=cars, gaps=(4.4,)))
+    res = pt.pem(
+        case, outputs=[f"car_body{b}_acceleration{c}" for c in ("", "@car2") for b in ("", "_pitch")], threads=2
+    )
+    half = cars[1].bogie_centre_distance / 2
+    point = assess.floor_point(half, car=2)
+    assert point == f"car_body_floor_acceleration@{half:g}@car2"
+    # car 2's floor: its own bounce and pitch, exactly
+    np.testing.assert_array_equal(
+        assess.pseudo(res, point),
+        res.pseudo("car_body_acceleration@car2") + half * res.pseudo("car_body_pitch_acceleration@car2"),
+    )
+    assert assess.floor_point(half, car=1) == assess.floor_point(half)
+    rows = {r["quantity"]: r["value"] for r in assess.comfort_safety_rows(res)}
+    assert rows[f"Wz (Sperling), floor @ {half:+g} m, car 2"] == assess.sperling(res, point).window
+    assert f"Wz (Sperling), floor @ {cars[0].bogie_centre_distance / 2:+g} m" in rows  # car 1, unsuffixed
+    with pytest.raises(KeyError, match="only a car may follow"):
+        assess.sd(res, "car_body_floor_acceleration@8.75@bogie2")
+    with pytest.raises(ValueError, match="car: must be an integer >= 1"):
+        assess.floor_point(8.75, car=0)
 
 
 def test_the_core_refuses_a_contact_limit_per_wheel_of_the_wrong_length():

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import re
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -38,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from .model import cars_of
+from .plan import car_suffix
 from .results import MonteCarloResult, PemResult
 
 Result = PemResult | MonteCarloResult
@@ -99,28 +101,34 @@ _RATE_UNITS = {"m": "m/s", "m/s": "m/s²", "rad": "rad/s", "rad/s": "rad/s²", "
 _NEXT = {"_displacement": "_velocity", "_velocity": "_acceleration"}
 
 
-def floor_point(distance: float, quantity: str = "acceleration") -> str:
+def floor_point(distance: float, quantity: str = "acceleration", car: int = 1) -> str:
     """Name of the car body floor point ``distance`` m forward of the car body centre
-    (``quantity``: 'acceleration', 'velocity' or 'displacement'), e.g.
-    ``car_body_floor_acceleration@8.75``."""
+    (``quantity``: 'acceleration', 'velocity' or 'displacement') of car ``car`` of a train (1
+    from the front), e.g. ``car_body_floor_acceleration@8.75``, ``..._acceleration@8.75@car2``."""
     if quantity not in _FLOOR_QUANTITIES:
         raise ValueError(f"quantity: must be one of {_FLOOR_QUANTITIES}, got {quantity!r}")
     if isinstance(distance, bool) or not isinstance(distance, (int, float)) or not math.isfinite(distance):
         raise ValueError(f"distance: must be a finite number of metres, got {distance!r}")
-    return f"{_FLOOR}{quantity}@{float(distance):g}"
+    if isinstance(car, bool) or not isinstance(car, (int, np.integer)) or car < 1:
+        raise ValueError(f"car: must be an integer >= 1 (1: the leading car), got {car!r}")
+    return f"{_FLOOR}{quantity}@{float(distance):g}{car_suffix(int(car))}"
 
 
 def _floor_parts(res: Result, name: str) -> tuple[str, str, float]:
     head, sep, tail = name[len(_FLOOR) :].partition("@")
     if head not in _FLOOR_QUANTITIES or not sep:
         raise KeyError(f"{name!r}: a floor point is 'car_body_floor_<q>@A', q one of {_FLOOR_QUANTITIES}, A in m")
+    tail, at, car = tail.partition("@")
+    if at and not re.fullmatch(r"car[1-9][0-9]*", car):
+        raise KeyError(f"{name!r}: after the distance only a car may follow, '@car<k>', got {'@' + car!r}")
+    suffix = at + car if car != "car1" else ""
     try:
         a = float(tail)
     except ValueError:
         raise KeyError(f"{name!r}: the distance after '@' must be a number of metres, got {tail!r}") from None
     if not math.isfinite(a):
         raise KeyError(f"{name!r}: the distance must be a finite number of metres")
-    return f"car_body_{head}", f"car_body_pitch_{head}", a
+    return f"car_body_{head}{suffix}", f"car_body_pitch_{head}{suffix}", a
 
 
 def _dt_out(res: Result) -> float:
@@ -662,8 +670,8 @@ def en12299_vertical(res: Result, name: str, interval: float = 5.0) -> ComfortCo
     values about it, which the 95th percentile also reflects, is not in it (for a stationary ride
     the PEM value is ``6 a_w``). From Monte Carlo every sample's intervals enter the percentile.
     """
-    if isinstance(interval, bool) or not isinstance(interval, (int, float)) or not interval > 0:
-        raise ValueError(f"interval: must be a number of seconds > 0, got {interval!r}")
+    if isinstance(interval, bool) or not isinstance(interval, (int, float)) or not 0 < interval < math.inf:
+        raise ValueError(f"interval: must be a finite number of seconds > 0, got {interval!r}")
     sq = _weighted_square(res, name, "Wb_en12299", None)
     w = np.flatnonzero(res.window)
     n_per = max(1, int(round(float(interval) / _dt_out(res))))
@@ -966,26 +974,31 @@ UNLOADING_RATIOS = (0.6, 0.8)
 def comfort_safety_rows(res: Result) -> list[dict[str, Any]]:
     """The comfort and safety table of a run, as rows ``{"quantity", "value", "unit"}``: Wk and Wb
     weighted RMS (window values), Sperling's Wz and EN 12299's vertical contribution ``6 a_ZP95``
-    on the car body floor above each bogie centre and at the centre,
+    on the car body floor above each bogie centre and at the centre (of every car whose car body
+    bounce and pitch accelerations are among the outputs),
     the expected maximum and 99 % fractile of each wheel–rail force, and the probability of
     each wheel's unloading beyond :data:`UNLOADING_RATIOS`; what the result's outputs (or, for
     Monte Carlo, kept samples) allow."""
     _check_result(res)
     have = set(res.outputs if isinstance(res, PemResult) else res.kept)
     rows: list[dict[str, Any]] = []
-    if {"car_body_acceleration", "car_body_pitch_acceleration"} <= have:
-        lc = cars_of(res.case.vehicle)[0].bogie_centre_distance / 2  # car 1's floor (a train's first car)
+    for k, car in enumerate(cars_of(res.case.vehicle), 1):
+        sfx = car_suffix(k)
+        if not {f"car_body_acceleration{sfx}", f"car_body_pitch_acceleration{sfx}"} <= have:
+            continue
+        lc = car.bogie_centre_distance / 2
+        of = "" if k == 1 else f", car {k}"
         for a in (lc, 0.0, -lc):
-            point = floor_point(a)
+            point, where = floor_point(a, car=k), f"floor @ {a:+g} m{of}"
             for wname, words in (("Wk", "Wk (ISO 2631-1)"), ("Wb", "Wb (ISO 2631-4)")):
                 v = weighted_rms(res, point, wname).window
-                rows.append({"quantity": f"{words} RMS, floor @ {a:+g} m", "value": v, "unit": "m/s²"})
+                rows.append({"quantity": f"{words} RMS, {where}", "value": v, "unit": "m/s²"})
             wz = sperling(res, point).window
-            rows.append({"quantity": f"Wz (Sperling), floor @ {a:+g} m", "value": wz, "unit": "-"})
+            rows.append({"quantity": f"Wz (Sperling), {where}", "value": wz, "unit": "-"})
             en = en12299_vertical(res, point)
             # a window shorter than the standard's 5 s interval: 6 times the window's RMS
             what = "6·a_w (window < 5 s)" if en.short else "6·a_ZP95"
-            rows.append({"quantity": f"EN 12299 {what}, floor @ {a:+g} m", "value": en.value, "unit": "-"})
+            rows.append({"quantity": f"EN 12299 {what}, {where}", "value": en.value, "unit": "-"})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for j in range(1, len(res.case.contact.wheel_loads(res.case.vehicle)) + 1):

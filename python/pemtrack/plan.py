@@ -121,15 +121,18 @@ def available_outputs(case: Case) -> dict[str, OutputSpec]:
 def default_outputs(case: Case) -> tuple[str, ...]:
     """The outputs computed when none are asked for: the wheel–rail forces, the vehicle's
     accelerations, the track layers' accelerations, then the car body, bogie, wheelset and
-    layer displacements and the track's forces (the unit slab track's: :data:`DEFAULT_OUTPUTS`)."""
+    layer displacements and the track's forces (the unit slab track's: :data:`DEFAULT_OUTPUTS`);
+    for a train then the further wheels' forces and each further car's car body bounce and
+    pitch accelerations."""
     names = (
         _defaults((), ()) if case.track.rigid else _defaults(case.track.layer_outputs, tuple(case.track.force_outputs))
     )
-    # a train: every wheel's force and every car's car body, after the first car's outputs
+    # a train: every wheel's force and every car's car body bounce and pitch (its floor's
+    # comfort), after the first car's outputs
     n_cars = len(cars_of(case.vehicle))
     further = [
         *(f"wheel_rail_force_{j}" for j in range(5, 4 * n_cars + 1)),
-        *(f"car_body_acceleration{car_suffix(k)}" for k in range(2, n_cars + 1)),
+        *(f"car_body{body}_acceleration{car_suffix(k)}" for k in range(2, n_cars + 1) for body in ("", "_pitch")),
     ]
     return (*names, *further)
 
