@@ -72,6 +72,21 @@ def test_run_with_monte_carlo_writes_results_figures_and_the_summary(light_file,
     np.testing.assert_array_equal(mc.sum_sq, pt.monte_carlo(case, n_samples=16, outputs=OUTS).sum_sq)
 
 
+def test_run_stores_an_aligned_comfort_and_safety_table(light_file, tmp_path, capsys):
+    pytest.importorskip("netCDF4")
+    out = tmp_path / "out"
+    outs = ["car_body_acceleration", "car_body_pitch_acceleration", "wheel_rail_force_1"]
+    assert cli.main(["run", light_file, "--out", str(out), "--no-figures", "--outputs", *outs]) == 0
+    text = (out / "summary.txt").read_text(encoding="utf-8")
+    block = text.split("Comfort and safety over the observation window")[1].strip().splitlines()[2:]  # past the header
+    rows = pt.load_assessment(out / "pem.nc")
+    assert len(block) == len(rows) > 0
+    # the value column right-aligned at one place whatever the label's length
+    ends = {len(line.rsplit(" ", 1)[0]) for line in block}
+    assert len(ends) == 1, block
+    assert [r["quantity"] for r in rows] == [line[: len(r["quantity"])] for line, r in zip(block, rows, strict=True)]
+
+
 def test_study_by_parameter_writes_tables_and_figures(light_file, tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "study"

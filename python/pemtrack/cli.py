@@ -235,8 +235,9 @@ def _comfort_safety(res: Any) -> tuple[list[dict[str, Any]], str]:
     if undefined:  # e.g. a response with zero SD: printed, not stored in the results file
         _say(f"comfort and safety: undefined (not stored): {', '.join(undefined)}")
         rows = [r for r in rows if math.isfinite(r["value"])]
+    width = max([len("quantity"), *(len(r["quantity"]) for r in rows)])  # the longest label sets it
     text = format_table(
-        [("quantity", "quantity", "<33"), ("value", "value", "11.4g"), ("unit", "unit", "<5")],
+        [("quantity", "quantity", f"<{width}"), ("value", "value", "11.4g"), ("unit", "unit", "<5")],
         rows,
         title=["Comfort and safety over the observation window (pemtrack.assess, docs/assess.md)"],
     )
