@@ -265,7 +265,7 @@ def _var(res: Result, name: str) -> np.ndarray:
     if name.endswith(_RATE) and name not in res.kept:
         # an exact rate the run computed but did not keep: its ensemble SD
         exact = _exact_rate(res, name[: -len(_RATE)], set(res.outputs))
-        if exact is not None and exact not in res.kept and not exact.startswith(_FLOOR):
+        if exact in res.outputs and exact not in res.kept:
             name = exact
     if name in res.outputs and name not in res.kept:
         return res.sd(name) ** 2

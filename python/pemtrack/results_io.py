@@ -374,12 +374,14 @@ def _sigint_deferred() -> Iterator[None]:
 
 def _assessment_rows(rows: Sequence[Mapping[str, Any]] | None) -> tuple[list[str], np.ndarray, list[str]] | None:
     """``(quantities, values, units)`` of assessment rows, checked."""
-    if rows is None or (isinstance(rows, Sequence) and not isinstance(rows, (str, bytes)) and len(rows) == 0):
-        return None  # nothing to store
+    if rows is None:
+        return None
     if isinstance(rows, (str, bytes, Mapping)) or not isinstance(rows, Sequence):
         raise TypeError(
             f"assessment: must be a sequence of rows {{'quantity', 'value', 'unit'}}, got {type(rows).__name__}"
         )
+    if not rows:
+        return None  # nothing to store
     quantities, values, units = [], [], []
     for i, row in enumerate(rows):
         if not isinstance(row, Mapping) or not {"quantity", "value", "unit"} <= set(row):
@@ -442,21 +444,6 @@ def save_result(
     attrs = _global_attrs(res, h.hexdigest())
     if isinstance(res, PemResult):
         attrs["pseudo"] = np.int32(1 if with_pseudo else 0)
-    _write(nc, res, path, folder, attrs, axes, arrays, rows, complevel)
-
-
-def _write(
-    nc: Any,
-    res: PemResult | MonteCarloResult,
-    path: str,
-    folder: str,
-    attrs: dict[str, Any],
-    axes: list[tuple[str, tuple[str, ...], np.ndarray, dict[str, Any]]],
-    arrays: list[tuple[str, tuple[str, ...], np.ndarray, dict[str, Any]]],
-    rows: tuple[list[str], np.ndarray, list[str]] | None,
-    complevel: int,
-) -> None:
-    """Writes the file under a temporary name and renames it (see :func:`save_result`)."""
     fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".part", dir=folder)
     os.close(fd)
     ds: Any = None
@@ -798,10 +785,6 @@ def _load(path: str | os.PathLike[str]) -> tuple[PemResult | MonteCarloResult, l
     if os.path.isdir(path):
         raise IsADirectoryError(f"{path}: a folder, not a pemtrack result file")
     _probe(path)
-    return _load_checked(nc, path)
-
-
-def _load_checked(nc: Any, path: str) -> tuple[PemResult | MonteCarloResult, list[dict[str, Any]]]:
     try:
         ds = nc.Dataset(path, "r")
     except (OSError, RuntimeError, ValueError) as e:
