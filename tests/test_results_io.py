@@ -415,6 +415,27 @@ def test_a_failed_write_leaves_no_file_and_keeps_the_old_one(tmp_path, pem_resul
     assert sorted(os.listdir(tmp_path)) == ["pem.nc"] and path.read_bytes() == before
 
 
+def test_a_ctrl_c_the_library_swallows_still_stops_the_write(tmp_path, pem_result, monkeypatch):
+    # netCDF4 encodes attributes under a bare `except:`: a Ctrl-C landing there raised a
+    # KeyboardInterrupt that it swallowed, and the write (and `pemtrack run`) went on. Here a
+    # SIGINT arrives inside such a swallowing call, as it did at random in the subprocess test
+    path = tmp_path / "pem.nc"
+    real = netCDF4.Dataset.setncatts
+
+    def swallowing(self, attrs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)  # Python code: the handler runs here and raises
+        except:  # noqa: E722 - the library's pattern
+            pass
+        return real(self, attrs)
+
+    monkeypatch.setattr(netCDF4.Dataset, "setncatts", swallowing)
+    with pytest.raises(KeyboardInterrupt):
+        pt.save_result(pem_result, path)
+    assert os.listdir(tmp_path) == []  # and nothing left behind
+
+
 _WRITER = textwrap.dedent(
     """
     import sys, warnings

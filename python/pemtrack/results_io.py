@@ -53,7 +53,7 @@ import sys
 import tempfile
 import threading
 import warnings
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -372,6 +372,35 @@ def _sigint_deferred() -> Iterator[None]:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+@contextlib.contextmanager
+def _ctrl_c_kept() -> Iterator[Callable[[], None]]:
+    """Keeps a Ctrl-C from being lost inside the NetCDF library: netCDF4 runs some of its Python
+    code (the attribute encoding) under a bare ``except:``, which swallows the KeyboardInterrupt
+    a Ctrl-C raises there, and the write would go on. While the block runs (on the main thread,
+    with Python's default SIGINT handler) the handler also notes the Ctrl-C, and the yielded
+    ``check()``, called between the library's calls, raises it again."""
+    previous = signal.getsignal(signal.SIGINT)
+    watch = threading.current_thread() is threading.main_thread() and previous is signal.default_int_handler
+    seen = False
+
+    def noted(signum: int, frame: Any) -> None:
+        nonlocal seen
+        seen = True
+        signal.default_int_handler(signum, frame)
+
+    def check() -> None:
+        if seen:
+            raise KeyboardInterrupt
+
+    if watch:
+        signal.signal(signal.SIGINT, noted)
+    try:
+        yield check
+    finally:
+        if watch:
+            signal.signal(signal.SIGINT, previous)
+
+
 def _assessment_rows(rows: Sequence[Mapping[str, Any]] | None) -> tuple[list[str], np.ndarray, list[str]] | None:
     """``(quantities, values, units)`` of assessment rows, checked."""
     if rows is None:
@@ -444,61 +473,71 @@ def save_result(
     attrs = _global_attrs(res, h.hexdigest())
     if isinstance(res, PemResult):
         attrs["pseudo"] = np.int32(1 if with_pseudo else 0)
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".part", dir=folder)
-    os.close(fd)
-    ds: Any = None
-    try:
-        ds = nc.Dataset(tmp, "w", format="NETCDF4")
-        ds.setncatts(attrs)
-        ds.createDimension("time", len(res.plan.time))
-        if isinstance(res, PemResult):
-            ds.createDimension("frequency", len(res.plan.frequency))
-        else:
-            ds.createDimension("sample", res.n_samples)
-            ds.createDimension("step", len(np.asarray(res.exceed_per_step)))
-        names = res.outputs
-        ds.createDimension("output", len(names))
-        v = ds.createVariable("output", str, ("output",))
-        v.long_name = "output name (pemtrack), in run order"
-        v[:] = np.asarray(names, dtype=object)
-        v = ds.createVariable("output_unit", str, ("output",))
-        v.long_name = "SI unit of each output (UDUNITS)"
-        v[:] = np.asarray([udunits(res.unit(n)) for n in names], dtype=object)
-        for name, dims, values, a in axes + arrays:
-            v = ds.createVariable(
-                name, values.dtype, dims, zlib=True, complevel=complevel, shuffle=True, fletcher32=True
-            )
-            v.setncatts(a)
-            v[...] = values
-        if rows is not None:
-            quantities, values, units = rows
-            ds.createDimension("assessment", len(values))
-            for name, text, long_name in (
-                ("assessment", quantities, "comfort and safety quantity over the observation window (pemtrack.assess)"),
-                ("assessment_unit", units, "unit of each comfort and safety quantity"),
-            ):
-                v = ds.createVariable(name, str, ("assessment",))
-                v.long_name = long_name
-                v[:] = np.asarray(text, dtype=object)
-            v = ds.createVariable("assessment_value", "f8", ("assessment",), fletcher32=True)
-            v.long_name = "value of each comfort and safety quantity, in assessment_unit"
-            v[:] = values
-    except BaseException:
-        with _sigint_deferred():
-            if ds is not None:
-                with contextlib.suppress(Exception):
-                    ds.close()
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-        raise
-    with _sigint_deferred():
+    # a Ctrl-C that the library swallows is raised again at the next check()
+    with _ctrl_c_kept() as check:
+        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".part", dir=folder)
+        os.close(fd)
+        ds: Any = None
         try:
-            ds.close()
-            os.replace(tmp, path)
+            ds = nc.Dataset(tmp, "w", format="NETCDF4")
+            ds.setncatts(attrs)
+            check()
+            ds.createDimension("time", len(res.plan.time))
+            if isinstance(res, PemResult):
+                ds.createDimension("frequency", len(res.plan.frequency))
+            else:
+                ds.createDimension("sample", res.n_samples)
+                ds.createDimension("step", len(np.asarray(res.exceed_per_step)))
+            names = res.outputs
+            ds.createDimension("output", len(names))
+            v = ds.createVariable("output", str, ("output",))
+            v.long_name = "output name (pemtrack), in run order"
+            v[:] = np.asarray(names, dtype=object)
+            v = ds.createVariable("output_unit", str, ("output",))
+            v.long_name = "SI unit of each output (UDUNITS)"
+            v[:] = np.asarray([udunits(res.unit(n)) for n in names], dtype=object)
+            check()
+            for name, dims, values, a in axes + arrays:
+                v = ds.createVariable(
+                    name, values.dtype, dims, zlib=True, complevel=complevel, shuffle=True, fletcher32=True
+                )
+                v.setncatts(a)
+                v[...] = values
+                check()
+            if rows is not None:
+                quantities, values, units = rows
+                ds.createDimension("assessment", len(values))
+                for name, text, long_name in (
+                    (
+                        "assessment",
+                        quantities,
+                        "comfort and safety quantity over the observation window (pemtrack.assess)",
+                    ),
+                    ("assessment_unit", units, "unit of each comfort and safety quantity"),
+                ):
+                    v = ds.createVariable(name, str, ("assessment",))
+                    v.long_name = long_name
+                    v[:] = np.asarray(text, dtype=object)
+                v = ds.createVariable("assessment_value", "f8", ("assessment",), fletcher32=True)
+                v.long_name = "value of each comfort and safety quantity, in assessment_unit"
+                v[:] = values
+            check()
         except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
+            with _sigint_deferred():
+                if ds is not None:
+                    with contextlib.suppress(Exception):
+                        ds.close()
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
             raise
+        with _sigint_deferred():
+            try:
+                ds.close()
+                os.replace(tmp, path)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
+                raise
 
 
 # ----------------------------------------------------------------------------
