@@ -3,7 +3,9 @@
 //! For each circular frequency `ω_k` the pseudo irregularity under wheel `j` is
 //! `r̃_j = α_k exp(iω_k (t − t_j))` with `α_k = sqrt(S_r(ω_k))`; the pseudo response `ũ(ω_k, t)`
 //! of every output gives `S_uu(ω_k, t) = |ũ|²` (done in Python). Frequencies are independent,
-//! so blocks of `block_columns / 2` frequencies march through all steps on separate threads
+//! so blocks of up to `block_columns / 2` frequencies (narrower where the instruction set marches
+//! narrow rows faster, see [`crate::simd::SimdPath::march_lanes`]) march through all steps on
+//! separate threads
 //! (the last, narrower block cut so that it does not run alone, see
 //! [`balanced_column_blocks`]); each block writes its own frequencies' slice of the result, so
 //! the numbers do not depend on the thread count or the split, and the result is the only copy
@@ -75,11 +77,25 @@ pub fn run_pem(
             ));
         }
     }
-    let blocks = balanced_column_blocks(
-        2 * omegas.len(),
-        sys.run.block_columns,
-        rayon::current_num_threads(),
-    );
+    // frequencies are independent, so the block width changes no number (tested): PEM marches
+    // in the width the instruction set runs fastest, within `block_columns`
+    let width = sys
+        .run
+        .block_columns
+        .min(LANES * crate::simd::selected()?.march_lanes());
+    run_pem_in_blocks(sys, requests, omegas, amplitudes, width, progress)
+}
+
+/// [`run_pem`] in blocks of up to `width` columns (8, 16 or 32).
+fn run_pem_in_blocks(
+    sys: &CoupledSystem,
+    requests: &[OutputRequest],
+    omegas: &[f64],
+    amplitudes: &[f64],
+    width: usize,
+    progress: &Progress,
+) -> Result<PemResult> {
+    let blocks = balanced_column_blocks(2 * omegas.len(), width, rayon::current_num_threads());
     // the set-up first, then the march of every block
     progress.set_total(Stepper::setup_work(sys) + (blocks.len() * sys.run.n_steps) as u64);
     let stepper = Stepper::new(sys, requests, progress)?;
@@ -156,5 +172,38 @@ mod tests {
             .expect("a run without outputs");
         assert_eq!((res.n_outputs, res.n_freq), (0, 2));
         assert!(res.data.is_empty());
+    }
+
+    /// A column's numbers do not depend on the block it is marched in: blocks of 8, 16 and 32
+    /// columns (rows of 1, 2 and 4 lanes, and a last block narrower than the others) give
+    /// bitwise the same pseudo responses.
+    #[test]
+    fn the_block_width_changes_no_number() {
+        let requests = [
+            OutputRequest::ContactForce { wheel: 0 },
+            OutputRequest::Track {
+                layer: "rail".into(),
+                x: 61.875,
+                quantity: crate::outputs::Quantity::Acceleration,
+            },
+        ];
+        let omegas: Vec<f64> = (0..20).map(|k| 2.0 + 9.0 * k as f64).collect();
+        let amps = vec![1e-3; omegas.len()];
+        let sys = CoupledSystem::new(
+            &paper::vehicle().layout().unwrap(),
+            Some(&paper::track_layout()),
+            &paper::run(64),
+        )
+        .expect("paper system");
+        let run_with = |width: usize| {
+            run_pem_in_blocks(&sys, &requests, &omegas, &amps, width, &Progress::new())
+                .expect("PEM")
+                .data
+        };
+        let wide = run_with(32);
+        assert!(wide.iter().any(|z| z.norm() > 0.0));
+        for width in [8, 16] {
+            assert!(run_with(width) == wide, "block of {width} columns");
+        }
     }
 }

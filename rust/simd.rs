@@ -62,6 +62,17 @@ impl SimdPath {
     }
 
     /// The path named `name` (`PEMTRACK_SIMD`), if this CPU supports it.
+    /// Lanes a row of the march that keep a PEM block fastest on this path: the fused pass
+    /// holds two rows' accumulators in registers, which 4 lanes fill on AVX2's 16 vector
+    /// registers (spilling) but not on AVX-512's 32 (`benches/march_cycles.rs` with `NL=2, 4`:
+    /// on AVX2, 2 lanes march a column 1.4x faster than 4; on AVX-512, 4 lanes are fastest).
+    pub fn march_lanes(self) -> usize {
+        match self {
+            SimdPath::Avx512 | SimdPath::Generic => 4,
+            SimdPath::Avx2 => 2,
+        }
+    }
+
     pub fn parse(name: &str) -> Result<SimdPath> {
         let path = SimdPath::ALL
             .into_iter()
