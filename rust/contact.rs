@@ -47,7 +47,7 @@ impl Contacts {
     }
 
     /// The contact points at step `n`, in place.
-    #[inline]
+    #[inline(always)]
     pub fn refill(&mut self, track: &TrackModel, sys: &CoupledSystem, n: usize) {
         for (j, p) in self.points.iter_mut().enumerate() {
             *p = track.rail_point(sys.wheel_position(n, j));

@@ -79,6 +79,9 @@ impl<T: Scalar> Dense<T> {
 /// The inverse of the row-major `n × n` matrix in `a` (destroyed) into `inv`, both caller's
 /// buffers (the contact Schur complement of every time step: no allocation inside the step
 /// loop).
+// inlined into each instruction-set version of the march, which inverts a contact Schur
+// complement every step (a train's 32 × 32 one was 5 % of a march compiled for the baseline)
+#[inline(always)]
 pub fn invert_into(n: usize, a: &mut [f64], inv: &mut [f64], matrix: &str) -> Result<()> {
     inv.iter_mut().for_each(|v| *v = 0.0);
     for i in 0..n {
@@ -89,6 +92,7 @@ pub fn invert_into(n: usize, a: &mut [f64], inv: &mut [f64], matrix: &str) -> Re
 
 /// Gauss–Jordan elimination with partial pivoting on row-major `n × n` slices: `a` is
 /// destroyed, `inv` must hold the identity on entry and holds `a⁻¹` on return.
+#[inline(always)]
 fn invert_in_place<T: Scalar>(n: usize, a: &mut [T], inv: &mut [T], matrix: &str) -> Result<()> {
     let scale = a.iter().fold(0.0f64, |m, v| m.max(v.modulus()));
     for col in 0..n {

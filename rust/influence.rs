@@ -12,6 +12,7 @@ use crate::scalar::{Lane, Row, LANES};
 #[cfg(target_arch = "x86_64")]
 use crate::simd::SimdPath;
 use rayon::prelude::*;
+use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Influence vectors `g_d = A_t⁻¹ e_d` of the rail DOFs, each kept on the index range where it
@@ -272,6 +273,7 @@ impl WheelInfluence {
     }
 
     /// The segments of the current ranges (see the fields).
+    #[inline(always)]
     fn split_rows(&mut self) {
         let (starts, first, wheels) = (
             &mut self.seg_start,
@@ -303,8 +305,9 @@ impl WheelInfluence {
 
     /// `Y_j = Σ_d N_jd g_d` over the rail DOFs `d` of contact point `j` (the previous step's
     /// entries are cleared first).
-    // called once a step: inlined into it, as before the split (without, a march took ~1 % longer)
-    #[inline]
+    // called once a step: inlined into each instruction-set version of the march (a train's
+    // 32 wheels made it 3.5 % of a march compiled for the baseline)
+    #[inline(always)]
     pub(crate) fn assemble(&mut self, influence: &RailInfluence, c: &Contacts) {
         let (y, range) = (&mut self.y, &mut self.range);
         for j in 0..y.len() {
@@ -331,7 +334,7 @@ impl WheelInfluence {
 
     /// Adds the track's part `N_jᵀ Y_k` of the contact Schur complement to `s` (`n_w × n_w`,
     /// row-major).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn add_track_compliance(&self, c: &Contacts, s: &mut [f64]) {
         let (y, range, nw) = (&self.y, &self.range, self.y.len());
         for (j, pt) in c.points.iter().enumerate() {
@@ -360,6 +363,9 @@ pub(crate) struct ContactCorrection<'a> {
     span: (usize, usize),
     /// `λ_j`, `[j * nl + l]`
     lam: &'a [Lane],
+    /// the segment of the row added last: the pass adds rows in ascending order, so the next
+    /// row's segment is this one or the next (a search only for rows out of order)
+    cursor: Cell<usize>,
 }
 
 impl<'a> ContactCorrection<'a> {
@@ -381,7 +387,24 @@ impl<'a> ContactCorrection<'a> {
             seg_wheels: &wheels.seg_wheels,
             span,
             lam,
+            cursor: Cell::new(0),
         }
+    }
+
+    /// The segment holding row `i` (within the span).
+    #[inline(always)]
+    fn segment_of(&self, i: usize) -> usize {
+        let (starts, s) = (self.seg_start, self.cursor.get());
+        let s = if (starts[s]..starts[s + 1]).contains(&i) {
+            s
+        } else if i >= starts[s + 1] && i < starts[s + 2] {
+            // `s + 1` holds row i and lies within the span, so `s + 2` is a start too
+            s + 1
+        } else {
+            starts.partition_point(|&b| b <= i) - 1
+        };
+        self.cursor.set(s);
+        s
     }
 
     #[inline(always)]
@@ -389,8 +412,7 @@ impl<'a> ContactCorrection<'a> {
         if !(self.span.0..self.span.1).contains(&i) {
             return;
         }
-        // the segment holding row i: the last start at or before it
-        let s = self.seg_start.partition_point(|&b| b <= i) - 1;
+        let s = self.segment_of(i);
         for &j in &self.seg_wheels[self.seg_first[s]..self.seg_first[s + 1]] {
             let (yi, lj) = (self.y[j][i], &self.lam[j * NL..(j + 1) * NL]);
             for g in 0..NL {
@@ -481,7 +503,8 @@ mod tests {
     }
 
     /// The row segments list, for every row, exactly the wheels whose range covers it, in
-    /// ascending order (overlapping, nested, touching, empty and disjoint ranges).
+    /// ascending order (overlapping, nested, touching, empty and disjoint ranges), whatever the order
+    /// in which the rows are asked for.
     #[test]
     fn row_segments_list_the_covering_wheels_in_order() {
         let n = 60;
@@ -490,12 +513,16 @@ mod tests {
         w.split_rows();
         let lam = vec![ZERO_LANE; 6];
         let c = ContactCorrection::new(&w, true, &lam);
-        for i in 0..n {
+        // ascending (the pass), descending and jumping (the observed rows) from the same cursor
+        let order = (0..n)
+            .chain((0..n).rev())
+            .chain((0..n).map(|i| (i * 37) % n));
+        for i in order {
             let want: Vec<usize> = (0..6)
                 .filter(|&j| (w.range[j].0..w.range[j].1).contains(&i))
                 .collect();
             let got: Vec<usize> = if (c.span.0..c.span.1).contains(&i) {
-                let s = c.seg_start.partition_point(|&b| b <= i) - 1;
+                let s = c.segment_of(i);
                 c.seg_wheels[c.seg_first[s]..c.seg_first[s + 1]].to_vec()
             } else {
                 vec![]
