@@ -131,9 +131,110 @@ fn invert_in_place<T: Scalar>(n: usize, a: &mut [T], inv: &mut [T], matrix: &str
     Ok(())
 }
 
+/// Half-bandwidth of the row-major `n × n` matrix `a`: the largest `|i − j|` of a non-zero.
+#[inline(always)]
+pub fn bandwidth(n: usize, a: &[f64]) -> usize {
+    let mut b = 0;
+    for i in 0..n {
+        for j in 0..n {
+            if a[i * n + j] != 0.0 {
+                b = b.max(i.abs_diff(j));
+            }
+        }
+    }
+    b
+}
+
+/// `A = L U` in place without pivoting for a row-major `n × n` band matrix of half-bandwidth
+/// `b` (entries outside the band are not read): `L` (unit diagonal, not stored) below and `U`
+/// on and above the diagonal, and `1 / U_ii` into `inv_diag`. Meant for diagonally dominant
+/// matrices (a train's contact Schur complement: the contact compliance `1/k_h` dominates its
+/// diagonal), where pivoting is not needed; a pivot below `1e-14` of the largest entry is
+/// reported like a singular matrix. `n · b²` multiply–adds instead of the inverse's `n³`.
+#[inline(always)]
+pub fn band_lu_in_place(
+    n: usize,
+    b: usize,
+    a: &mut [f64],
+    inv_diag: &mut [f64],
+    matrix: &str,
+) -> Result<()> {
+    let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 0..n {
+        let p = a[k * n + k];
+        if !(p.abs() > 1e-14 * scale) || !p.is_finite() {
+            return Err(CoreError::NotPositiveDefinite {
+                matrix: matrix.to_string(),
+                row: k,
+                pivot: p,
+            });
+        }
+        inv_diag[k] = 1.0 / p;
+        let end = (k + b + 1).min(n);
+        for r in k + 1..end {
+            let f = a[r * n + k] * inv_diag[k];
+            a[r * n + k] = f;
+            for j in k + 1..end {
+                a[r * n + j] -= f * a[k * n + j];
+            }
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The band LU of a diagonally dominant band matrix solves it (checked against the dense
+    /// inverse), and reads nothing outside the band.
+    #[test]
+    fn band_lu_solves_a_band_matrix() {
+        let (n, b) = (12, 3);
+        let mut m = vec![0.0; n * n];
+        for i in 0..n {
+            for j in i.saturating_sub(b)..(i + b + 1).min(n) {
+                m[i * n + j] = if i == j {
+                    4.0 + i as f64
+                } else {
+                    0.3 / (1.0 + i as f64 + 2.0 * j as f64)
+                };
+            }
+        }
+        assert_eq!(bandwidth(n, &m), b);
+        let inv = Dense { n, a: m.clone() }.inverse("m").unwrap();
+        let mut lu = m.clone();
+        // garbage outside the band must not be read
+        for i in 0..n {
+            for j in 0..n {
+                if i.abs_diff(j) > b {
+                    lu[i * n + j] = f64::NAN;
+                }
+            }
+        }
+        let mut inv_diag = vec![0.0; n];
+        band_lu_in_place(n, b, &mut lu, &mut inv_diag, "m").unwrap();
+        let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        let mut x = rhs.clone();
+        for i in 0..n {
+            for k in i.saturating_sub(b)..i {
+                x[i] -= lu[i * n + k] * x[k];
+            }
+        }
+        for i in (0..n).rev() {
+            for k in i + 1..(i + b + 1).min(n) {
+                x[i] -= lu[i * n + k] * x[k];
+            }
+            x[i] *= inv_diag[i];
+        }
+        for i in 0..n {
+            let want: f64 = (0..n).map(|k| inv.at(i, k) * rhs[k]).sum();
+            assert!((x[i] - want).abs() < 1e-14 * want.abs().max(1.0), "{i}");
+        }
+        let mut zero = vec![0.0; n * n];
+        zero[0] = 1.0;
+        assert!(band_lu_in_place(n, b, &mut zero, &mut inv_diag, "z").is_err());
+    }
 
     #[test]
     fn inverse_times_matrix_is_identity() {

@@ -24,7 +24,7 @@
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::block::{BlockInput, BlockState, Recorder};
 use crate::contact::Contacts;
-use crate::dense::{invert_into, Dense};
+use crate::dense::{band_lu_in_place, bandwidth, invert_into, Dense};
 use crate::error::{CoreError, Result};
 use crate::history::HistoryOperator;
 use crate::influence::{ContactCorrection, RailInfluence, WheelInfluence};
@@ -37,6 +37,9 @@ use crate::scalar::{axpy, rows, rows_mut, Lane, LaneVec, Row, LANES, ZERO_LANE};
 use crate::simd::SimdPath;
 use crate::system::{CoupledSystem, RunParams};
 use crate::track::TrackModel;
+
+/// The name the contact Schur complement's errors give it.
+const SCHUR: &str = "contact Schur complement";
 
 /// Steps between progress reports (and cancellation and divergence checks) of a block.
 const REPORT_EVERY: usize = 32;
@@ -239,6 +242,9 @@ struct BlockScratch {
     /// the Schur complement `S` of the step and its inverse (`n_w × n_w`, row-major)
     schur: Vec<f64>,
     schur_inv: Vec<f64>,
+    /// `Some(b)`: `schur` holds the band LU of `S` (half-bandwidth `b`) and `schur_inv` the
+    /// reciprocals of `U`'s diagonal; `None`: `schur_inv` holds `S⁻¹`
+    schur_band: Option<usize>,
     wheels: WheelInfluence,
     observed: TrackObservation,
 }
@@ -257,6 +263,7 @@ impl BlockScratch {
             contacts: stepper.contacts_at(0),
             schur: vec![0.0; nw * nw],
             schur_inv: vec![0.0; nw * nw],
+            schur_band: None,
             wheels: WheelInfluence::zeros(nt, nw),
             observed: stepper.outputs.track_observation(nl),
         }
@@ -392,7 +399,7 @@ impl<'s> Stepper<'s> {
     }
 
     /// Contact points (into `s.contacts`), `Y_j = A_t⁻¹ N_j` (into `s.wheels`) and `S⁻¹` (into
-    /// `s.schur_inv`) at step `n`.
+    /// `s.schur_inv`) or its band LU (into `s.schur`) at step `n`.
     #[inline(always)]
     fn contact_coupling(&self, n: usize, s: &mut BlockScratch) -> Result<()> {
         let kh = &self.sys.run.hertz_stiffness;
@@ -406,12 +413,18 @@ impl<'s> Stepper<'s> {
             s.wheels.assemble(&t.influence, c);
             s.wheels.add_track_compliance(c, &mut s.schur);
         }
-        invert_into(
-            nw,
-            &mut s.schur,
-            &mut s.schur_inv,
-            "contact Schur complement",
-        )
+        // a car's wheels all couple through its bogies, so its S is dense: inverted, and each
+        // column's λ = S⁻¹ g is one n_w × n_w product. A train's S is a band (wheels couple
+        // within a car and, through the track, with their neighbours a few metres away): its
+        // band LU (n_w·b² instead of n_w³, and n_w·b a column instead of n_w²)
+        let b = bandwidth(nw, &s.schur);
+        if b + 1 < nw {
+            s.schur_band = Some(b);
+            band_lu_in_place(nw, b, &mut s.schur, &mut s.schur_inv, SCHUR)
+        } else {
+            s.schur_band = None;
+            invert_into(nw, &mut s.schur, &mut s.schur_inv, SCHUR)
+        }
     }
 
     /// Contact forces of the current state: `λ_j = k_h (z_wj − N_jᵀ x_t − r_j)`.
@@ -473,11 +486,36 @@ impl<'s> Stepper<'s> {
                     }
                 }
             }
-            for j in 0..nw {
-                let mut acc = ZERO_LANE;
-                for k in 0..nw {
-                    axpy(&mut acc, sinv[j * nw + k], &g[k]);
+            if let Some(b) = s.schur_band {
+                // a train: S = L U in band form (see `contact_coupling`); g becomes λ in place
+                let lu = &s.schur;
+                for j in 0..nw {
+                    for k in j.saturating_sub(b)..j {
+                        let gk = g[k];
+                        axpy(&mut g[j], -lu[j * nw + k], &gk);
+                    }
                 }
+                for j in (0..nw).rev() {
+                    for k in j + 1..(j + b + 1).min(nw) {
+                        let gk = g[k];
+                        axpy(&mut g[j], -lu[j * nw + k], &gk);
+                    }
+                    for q in 0..LANES {
+                        g[j][q] *= sinv[j];
+                    }
+                }
+            }
+            for j in 0..nw {
+                let acc = match s.schur_band {
+                    Some(_) => g[j],
+                    None => {
+                        let mut acc = ZERO_LANE;
+                        for k in 0..nw {
+                            axpy(&mut acc, sinv[j * nw + k], &g[k]);
+                        }
+                        acc
+                    }
+                };
                 if !acc.iter().all(|v| v.is_finite()) {
                     return Err(CoreError::NonFinite {
                         step: n,
