@@ -118,9 +118,12 @@ def rail_at(q: np.ndarray, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
     return np.einsum("...k,...kc->...c", w, q[idx])
 
 
-def march(case: pt.Case, freqs: np.ndarray) -> dict[str, np.ndarray]:
+def march(case: pt.Case, freqs: np.ndarray, dtype: type = np.float64) -> dict[str, np.ndarray]:
     """Pseudo responses of :data:`OUTPUTS` at the frequencies ``plan.omega[freqs]``, as real column
-    pairs (shape ``(n_rec, 2 len(freqs))``): one worker's share of :func:`reference_pem`."""
+    pairs (shape ``(n_rec, 2 len(freqs))``): one worker's share of :func:`reference_pem`. ``dtype``:
+    the precision of the march (its matrices, factor, state and contact terms; the model is
+    assembled and the start computed in double), ``np.float32`` for the single-precision
+    experiment of ``benches/single_precision.py``."""
     p = pt.plan(case, OUTPUTS)
     a = case.analysis
     sysm = assemble_monolithic(case)
@@ -137,12 +140,15 @@ def march(case: pt.Case, freqs: np.ndarray) -> dict[str, np.ndarray]:
     mt, ct, kt = (m[10:, 10:] for m in (sysm.M, sysm.C, sysm.K))
     nt = len(mt)
     kd = max(bandwidth(m) for m in (mt, ct, kt))
-    chol_t = sla.cholesky_banded(upper_banded(kt + a1 * ct + a0 * mt, kd), lower=False, check_finite=False)
+    chol_t = sla.cholesky_banded(
+        upper_banded(kt + a1 * ct + a0 * mt, kd).astype(dtype), lower=False, check_finite=False
+    )
     (pbtrs,) = sla.get_lapack_funcs(("pbtrs",), (chol_t,))
     (gemm,) = sla.get_blas_funcs(("gemm",), (chol_t,))
-    av_inv = np.linalg.inv(kv + a1 * cv + a0 * mv)
+    av_inv = np.linalg.inv(kv + a1 * cv + a0 * mv).astype(dtype)
+    mv, cv = mv.astype(dtype), cv.astype(dtype)
     av_inv_e, gv = av_inv[:, WHEELS], av_inv[WHEELS, WHEELS]  # A_v⁻¹ E and Eᵀ A_v⁻¹ E
-    mc_csr = sp.csr_matrix(np.hstack([mt, ct]))
+    mc_csr = sp.csr_matrix(np.hstack([mt, ct]).astype(dtype))
 
     def solve_t(b: np.ndarray) -> np.ndarray:
         """``A_t⁻¹ b`` in place for a Fortran-order ``b`` (all its columns in one dpbtrs)."""
@@ -155,12 +161,12 @@ def march(case: pt.Case, freqs: np.ndarray) -> dict[str, np.ndarray]:
     idx, w = rail_weights(sysm, (p.lead_start + speed * steps * dt)[:, None] - offsets)  # (steps, 4, 4)
     rail, loc = np.unique(idx, return_inverse=True)  # the rail DOFs the wheels touch
     loc = loc.reshape(idx.shape)
-    e_rail = np.zeros((nt, len(rail)), order="F")
+    e_rail = np.zeros((nt, len(rail)), dtype, order="F")
     e_rail[rail, np.arange(len(rail))] = 1
     z_t = np.ascontiguousarray(solve_t(e_rail).T)  # rows: A_t⁻¹ e_d of the rail DOFs (rows to gather)
     g = z_t[:, rail]  # e_dᵀ A_t⁻¹ e_d' between rail DOFs
     nty = np.einsum("nck,nckdl,ndl->ncd", w, g[loc[:, :, :, None, None], loc[:, None, None, :, :]], w)
-    schur_inv = np.linalg.inv(np.eye(4) / kh + gv + nty)  # (steps, 4, 4)
+    schur_inv = np.linalg.inv(np.eye(4) / kh + gv + nty).astype(dtype)  # (steps, 4, 4)
 
     def y_t(n: int) -> np.ndarray:
         """``Yᵀ = (A_t⁻¹ N)ᵀ`` (4 × nt) at step n from the precomputed rail columns."""
@@ -171,12 +177,13 @@ def march(case: pt.Case, freqs: np.ndarray) -> dict[str, np.ndarray]:
         return as_real(amp * np.exp(1j * np.outer(n * dt - lags, omega)))
 
     obs_idx, obs_w = rail_weights(sysm, np.array(a.observation_points[0]))
+    obs_w = obs_w.astype(dtype)
     r = irregularity(0)
     nmat = np.zeros((nt, 4))  # N at t = 0
     nmat[idx[0].T, np.arange(4)] = w[0].T
 
     # initial state
-    xt, vt, at = (np.empty((nt, n_cols)) for _ in range(3))
+    xt, vt, at = (np.empty((nt, n_cols), dtype) for _ in range(3))
     if a.start == "steady":
         # coupled harmonic state, contacts frozen at t = 0, at Newmark's discrete frequency
         s = 1j * (2 / dt) * np.tan(omega * dt / 2)
@@ -193,14 +200,14 @@ def march(case: pt.Case, freqs: np.ndarray) -> dict[str, np.ndarray]:
             xt_c[:, k] = y @ lam
         for q, f in ((xt, 1), (vt, s), (at, s**2)):
             q[...] = as_real(f * xt_c)
-        xv, vv, av = (as_real(f * xv_c) for f in (1, s, s**2))
+        xv, vv, av = (as_real(f * xv_c).astype(dtype) for f in (1, s, s**2))
     elif a.start == "rest":
         # zero state, M a0 = f0 with f0 = k_h g r (g = e_w − N)
         xt[...], vt[...] = 0, 0
-        xv, vv = np.zeros((10, n_cols)), np.zeros((10, n_cols))
+        xv, vv = np.zeros((10, n_cols), dtype), np.zeros((10, n_cols), dtype)
         fv = np.zeros((10, n_cols))
         fv[WHEELS] = kh * r
-        av = np.linalg.solve(mv, fv)
+        av = np.linalg.solve(mv, fv).astype(dtype)
         at[...] = sla.cho_solve_banded((sla.cholesky_banded(upper_banded(mt, kd)), False), -kh * nmat @ r)
     else:
         raise ValueError(f"start: {a.start!r} not supported here (steady, rest)")
@@ -217,10 +224,11 @@ def march(case: pt.Case, freqs: np.ndarray) -> dict[str, np.ndarray]:
     record(0, kh * (xv[WHEELS] - rail_at(xt, idx[0], w[0]) - r))
     # work arrays: the history terms stacked for the one [M C] product (C order, as scipy.sparse
     # wants), the solve's right-hand side / solution in Fortran order (as dpbtrs wants), a scratch
-    hist = np.empty((2 * nt, n_cols))
+    hist = np.empty((2 * nt, n_cols), dtype)
     hm, hc = hist[:nt], hist[nt:]
-    xt_new = np.empty((nt, n_cols), order="F")
-    tmp = np.empty((nt, n_cols))
+    xt_new = np.empty((nt, n_cols), dtype, order="F")
+    tmp = np.empty((nt, n_cols), dtype)
+    w = w.astype(dtype)  # the contact weights of the steps in the march's precision (the start used double)
     for n in range(1, p.n_steps + 1):
         # history right-hand sides b = M hm + C hc, hm = a0 x + a2 v + a, hc = a1 x + v
         np.multiply(xt, a0, out=hm)
@@ -233,7 +241,7 @@ def march(case: pt.Case, freqs: np.ndarray) -> dict[str, np.ndarray]:
         xv_new = av_inv @ (mv @ hmv + cv @ hcv)
         # uncoupled predictions, then the exact contact forces λ by the 4×4 Schur complement
         solve_t(xt_new)
-        r = irregularity(n)
+        r = irregularity(n).astype(dtype, copy=False)
         lam = schur_inv[n] @ (xv_new[WHEELS] - rail_at(xt_new, idx[n], w[n]) - r)
         gemm(1.0, y_t(n).T, lam, 1.0, xt_new, overwrite_c=1)  # x_t⁰ += Y λ in place (no temporary)
         xv_new -= av_inv_e @ lam
@@ -249,12 +257,12 @@ def march(case: pt.Case, freqs: np.ndarray) -> dict[str, np.ndarray]:
     return rec
 
 
-def reference_pem(case: pt.Case, workers: int = 2) -> dict[str, np.ndarray]:
+def reference_pem(case: pt.Case, workers: int = 2, dtype: type = np.float64) -> dict[str, np.ndarray]:
     """Pseudo responses ``ũ(t, ω_k)`` (shape ``(n_time, n_freq)``, complex) of :data:`OUTPUTS`, the
-    frequencies split between ``workers`` processes."""
+    frequencies split between ``workers`` processes, marched in ``dtype``."""
     chunks = [c for c in np.array_split(np.arange(len(pt.plan(case, OUTPUTS).omega)), workers) if len(c)]
     if len(chunks) == 1:
-        parts = [march(case, chunks[0])]
+        parts = [march(case, chunks[0], dtype)]
     else:
         # one BLAS thread per worker: the variables must be in the environment the spawned process
         # starts with, as BLAS reads them when numpy is first imported
@@ -262,7 +270,7 @@ def reference_pem(case: pt.Case, workers: int = 2) -> dict[str, np.ndarray]:
         os.environ.update(dict.fromkeys(BLAS_THREADS, "1"))
         try:
             with ProcessPoolExecutor(len(chunks), mp_context=mp.get_context("spawn")) as pool:
-                parts = list(pool.map(march, [case] * len(chunks), chunks))
+                parts = list(pool.map(march, [case] * len(chunks), chunks, [dtype] * len(chunks)))
         finally:
             for k, v in saved.items():
                 if v is None:
