@@ -21,7 +21,9 @@ import numpy as np
 warnings.simplefilter("ignore")
 import pemtrack as pt
 from pemtrack.testing import reduced_case
-case = reduced_case(n_freq=8)
+# 12 frequencies: 24 PEM columns, one block of 4 lanes on AVX-512 and generic, blocks of 2 and 1
+# lanes on AVX2 (its PEM blocks are narrower): the numbers must not depend on that either
+case = reduced_case(n_freq=12)
 outs = ["wheel_rail_force_1", "car_body_acceleration", "rail_acceleration", "slab_acceleration"]
 pem = pt.pem(case, outputs=outs, threads=2)
 mc = pt.monte_carlo(case, n_samples=40, seed=3, outputs=outs, keep=outs[:1], threads=2)
@@ -50,7 +52,7 @@ def test_build_info_names_the_path_the_version_and_the_threads():
 @pytest.mark.subprocess
 def test_every_supported_path_gives_bitwise_the_same_numbers(tmp_path):
     # the paths perform the same operations in the same order (fused multiply-adds on every
-    # path): only the width of the instructions differs
+    # path): only the width of the instructions, and of AVX2's PEM blocks, differs
     results = {}
     for path in SUPPORTED:
         info = _run_on(path, str(tmp_path / f"{path}.npz"))
