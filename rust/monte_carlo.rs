@@ -18,7 +18,7 @@ use crate::harmonic::{harmonic_basis, state_from_basis};
 use crate::outputs::OutputRequest;
 use crate::progress::Progress;
 use crate::scalar::{Lane, LANES};
-use crate::schedule::{column_blocks, run_queued};
+use crate::schedule::{column_blocks, run_queued, ColumnBlock};
 use crate::stepper::Stepper;
 use crate::system::{CoupledSystem, Start};
 use num_complex::Complex64 as C64;
@@ -68,9 +68,14 @@ pub struct McResult {
     pub exceed_per_step: Vec<u32>,
 }
 
+/// Records a block's samples, marched as one or more sub-blocks in column order (see
+/// [`run_monte_carlo_blocks`]): the sub-block now marching is columns `offset .. offset + sub`
+/// of the block, in rows of `nl` lanes.
 struct McRecorder<'a> {
     n_out: usize,
     nl: usize,
+    offset: usize,
+    sub: usize,
     count: usize,
     keep: &'a [usize],
     n_times: usize,
@@ -85,30 +90,32 @@ struct McRecorder<'a> {
 
 impl Recorder for McRecorder<'_> {
     fn record(&mut self, k: usize, values: &[Lane]) {
+        // the running sums go on from the previous sub-block's: the block's sums are the
+        // samples added in column order from zero, as if the block marched at once
         for o in 0..self.n_out {
-            let (mut s, mut s2) = (0.0, 0.0);
-            for c in 0..self.count {
+            let i = k * self.n_out + o;
+            let (mut s, mut s2) = (self.sum[i], self.sum_sq[i]);
+            for c in 0..self.sub {
                 let v = values[o * self.nl + c / LANES][c % LANES];
                 s += v;
                 s2 += v * v;
             }
-            self.sum[k * self.n_out + o] += s;
-            self.sum_sq[k * self.n_out + o] += s2;
+            (self.sum[i], self.sum_sq[i]) = (s, s2);
         }
         for (ki, &o) in self.keep.iter().enumerate() {
-            for c in 0..self.count {
-                self.samples[(ki * self.n_times + k) * self.count + c] =
+            for c in 0..self.sub {
+                self.samples[(ki * self.n_times + k) * self.count + self.offset + c] =
                     values[o * self.nl + c / LANES][c % LANES];
             }
         }
     }
 
     fn contact_forces(&mut self, n: usize, lambda: &[Lane]) {
-        for c in 0..self.count {
+        for c in 0..self.sub {
             let over = (0..self.n_wheels)
                 .any(|j| lambda[j * self.nl + c / LANES][c % LANES].abs() > self.limit[j]);
             if over {
-                self.exceed_steps[c] += 1;
+                self.exceed_steps[self.offset + c] += 1;
                 self.exceed_per_step[n] += 1;
             }
         }
@@ -136,12 +143,31 @@ pub fn run_monte_carlo(
 
 /// The blocks of samples `first_sample .. first_sample + n_samples`, in block order, each with
 /// its own sums (see [`run_monte_carlo`]).
+///
+/// A block of `block_columns` samples marches as sub-blocks of the width its instruction set
+/// runs fastest ([`crate::simd::SimdPath::march_lanes`]: 16 samples on AVX2, whose registers
+/// spill with rows of 32), one after the other; its sums go on from one sub-block to the next in
+/// column order, so they are bitwise those of the block marched at once (tested), on every path.
 pub fn run_monte_carlo_blocks(
     sys: &CoupledSystem,
     requests: &[OutputRequest],
     omegas: &[f64],
     amplitudes: &[f64],
     settings: &McSettings,
+    progress: &Progress,
+) -> Result<Vec<McBlock>> {
+    let width = LANES * crate::simd::selected()?.march_lanes();
+    run_monte_carlo_in(sys, requests, omegas, amplitudes, settings, width, progress)
+}
+
+/// [`run_monte_carlo_blocks`] with sub-blocks of up to `width` samples (8, 16 or 32).
+fn run_monte_carlo_in(
+    sys: &CoupledSystem,
+    requests: &[OutputRequest],
+    omegas: &[f64],
+    amplitudes: &[f64],
+    settings: &McSettings,
+    width: usize,
     progress: &Progress,
 ) -> Result<Vec<McBlock>> {
     if settings.n_samples == 0 {
@@ -172,9 +198,11 @@ pub fn run_monte_carlo_blocks(
         ));
     }
     let blocks = column_blocks(settings.n_samples, sys.run.block_columns);
+    let subs_of = |blk: &ColumnBlock| column_blocks(blk.count, width.min(sys.run.block_columns));
     let n_steps = sys.run.n_steps;
-    // the set-up first, then the march of every block
-    progress.set_total(Stepper::setup_work(sys) + (blocks.len() * n_steps) as u64);
+    // the set-up first, then the march of every sub-block
+    let marches: usize = blocks.iter().map(|b| subs_of(b).len()).sum();
+    progress.set_total(Stepper::setup_work(sys) + (marches * n_steps) as u64);
     let stepper = Stepper::new(sys, requests, progress)?;
     let n_times = sys.n_output_times();
     let n_out = stepper.n_outputs();
@@ -192,35 +220,12 @@ pub fn run_monte_carlo_blocks(
     };
 
     run_queued(blocks, |blk| {
-        let (count, nl) = (blk.count, blk.nl);
-        let first = settings.first_sample + blk.first;
-        let mut input =
-            SampledIrregularity::new(sys, omegas, amplitudes, settings.seed, first, count, nl);
-        let st = if let Some(basis) = &basis {
-            // r_s = Σ a_k Re(e^{i(φ_ks + Ω_k x_1(0))} e^{iω_k (t − t_j)}): combine unit states
-            let lead = sys.wheel_positions(0)[0];
-            state_from_basis(
-                stepper.n_vehicle(),
-                stepper.n_track(),
-                nl,
-                basis,
-                &|col, k| {
-                    if col < count {
-                        let (l, q) = (col / LANES, col % LANES);
-                        let phi =
-                            C64::new(input.cos_phi[k * nl + l][q], input.sin_phi[k * nl + l][q]);
-                        phi * C64::from_polar(amplitudes[k], omegas[k] / sys.run.speed * lead)
-                    } else {
-                        C64::new(0.0, 0.0)
-                    }
-                },
-            )
-        } else {
-            BlockState::zeros(stepper.n_vehicle(), stepper.n_track(), nl)
-        };
+        let count = blk.count;
         let mut rec = McRecorder {
             n_out,
-            nl,
+            nl: 0,
+            offset: 0,
+            sub: 0,
             count,
             keep: &settings.keep,
             n_times,
@@ -232,7 +237,38 @@ pub fn run_monte_carlo_blocks(
             exceed_steps: vec![0; count],
             exceed_per_step: vec![0; n_steps + 1],
         };
-        stepper.march(st, basis.is_none(), &mut input, &mut rec, progress)?;
+        for sub in subs_of(&blk) {
+            let (n, nl) = (sub.count, sub.nl);
+            let first = settings.first_sample + blk.first + sub.first;
+            let mut input =
+                SampledIrregularity::new(sys, omegas, amplitudes, settings.seed, first, n, nl);
+            let st = if let Some(basis) = &basis {
+                // r_s = Σ a_k Re(e^{i(φ_ks + Ω_k x_1(0))} e^{iω_k (t − t_j)}): combine unit states
+                let lead = sys.wheel_positions(0)[0];
+                state_from_basis(
+                    stepper.n_vehicle(),
+                    stepper.n_track(),
+                    nl,
+                    basis,
+                    &|col, k| {
+                        if col < n {
+                            let (l, q) = (col / LANES, col % LANES);
+                            let phi = C64::new(
+                                input.cos_phi[k * nl + l][q],
+                                input.sin_phi[k * nl + l][q],
+                            );
+                            phi * C64::from_polar(amplitudes[k], omegas[k] / sys.run.speed * lead)
+                        } else {
+                            C64::new(0.0, 0.0)
+                        }
+                    },
+                )
+            } else {
+                BlockState::zeros(stepper.n_vehicle(), stepper.n_track(), nl)
+            };
+            (rec.nl, rec.offset, rec.sub) = (nl, sub.first, n);
+            stepper.march(st, basis.is_none(), &mut input, &mut rec, progress)?;
+        }
         Ok(McBlock {
             count,
             sum: rec.sum,
@@ -379,6 +415,32 @@ mod tests {
         assert_eq!(bits(&a.samples), bits(&b.samples));
         assert_eq!(a.exceed_steps, b.exceed_steps);
         assert_eq!(a.exceed_per_step, b.exceed_per_step);
+    }
+
+    /// A block marched as sub-blocks of 8 or 16 samples gives bitwise the sums, kept samples and
+    /// exceedance counts of the block marched at once (blocks of 32 samples, the last of 8).
+    #[test]
+    fn sub_blocks_give_bitwise_the_blocks_statistics() {
+        let mut f = fixture();
+        f.sys.run.block_columns = 32;
+        let blocks_of = |width: usize| {
+            let b = run_monte_carlo_in(
+                &f.sys,
+                &f.requests,
+                &f.omegas,
+                &f.amplitudes,
+                &settings(40, 0),
+                width,
+                &Progress::new(),
+            )
+            .expect("ensemble");
+            McResult::from_blocks(f.requests.len(), f.sys.n_output_times(), 3, 96, b)
+        };
+        let whole = blocks_of(32);
+        assert!(whole.exceed_steps.iter().any(|&e| e > 0), "some exceedance");
+        for width in [8, 16] {
+            assert_bitwise_equal(&blocks_of(width), &whole);
+        }
     }
 
     /// The block-ordered sums of `u` and `u²` against a plain sum over the kept sample
