@@ -40,33 +40,35 @@ pub fn column_blocks(n_cols: usize, block_columns: usize) -> Vec<ColumnBlock> {
 /// The blocks of [`column_blocks`] for a run on `threads` threads whose columns do not depend on
 /// the block they are marched in (PEM: every column is its own frequency's cos or sin part).
 ///
-/// When the full blocks divide evenly over the threads, a narrower last block would run alone
-/// after all of them, with the other threads idle. It is then cut into `min(lanes, threads)`
-/// near-equal pieces of one or two lanes that run side by side (two lanes on two threads: 1 + 1;
-/// three lanes: 2 + 1 on two threads, 1 + 1 + 1 on three or more). Per-row costs do not shrink
-/// with the width, so a one-lane block costs about 0.6 of a four-lane one and a two-lane block
-/// about 0.7 (`march_cycles` with `NL=1, 2, 4`): the run ends sooner although it does a little
-/// more work. Otherwise the last block already runs beside the last round of full blocks, and
-/// the split is that of [`column_blocks`].
+/// The full blocks that make whole rounds (a multiple of `threads`) stay. What is left — the
+/// full blocks of an unfinished round and the narrower last block — would run with some threads
+/// idle; where it is at most two lanes a thread, it is cut into `min(lanes, threads)` near-equal
+/// pieces of one or two lanes that run side by side (two lanes on two threads: 1 + 1; three
+/// lanes: 2 + 1 on two threads, 1 + 1 + 1 on three or more; 25 blocks of 2 lanes on two threads:
+/// 12 each, and the 25th as 1 + 1). Per-row costs do not shrink with the width, so a one-lane
+/// block costs about 0.6 of a four-lane one and a two-lane block about 0.7 on AVX-512
+/// (`march_cycles` with `NL=1, 2, 4`), a one-lane block 0.8 of a two-lane one on AVX2: the run
+/// ends sooner although it does a little more work. Otherwise the split is that of
+/// [`column_blocks`].
 pub fn balanced_column_blocks(
     n_cols: usize,
     block_columns: usize,
     threads: usize,
 ) -> Vec<ColumnBlock> {
     let mut blocks = column_blocks(n_cols, block_columns);
-    let full = blocks.len() - usize::from(!n_cols.is_multiple_of(block_columns));
-    let lanes = (n_cols % block_columns).div_ceil(LANES);
-    if threads < 2 || full == 0 || !full.is_multiple_of(threads) || lanes < 2 {
+    let full = n_cols / block_columns;
+    let keep = full - full % threads.max(1);
+    let tail = keep * block_columns;
+    let lanes = (n_cols - tail).div_ceil(LANES);
+    if threads < 2 || lanes < 2 || lanes > 2 * threads {
         return blocks;
     }
-    let Some(last) = blocks.pop() else {
-        return blocks;
-    };
-    let (pieces, end) = (lanes.min(threads), last.first + last.count);
-    let mut first = last.first;
+    blocks.truncate(keep);
+    let pieces = lanes.min(threads);
+    let mut first = tail;
     for p in 0..pieces {
         let width = lanes / pieces + usize::from(p < lanes % pieces);
-        let count = (width * LANES).min(end - first);
+        let count = (width * LANES).min(n_cols - first);
         blocks.push(ColumnBlock {
             first,
             count,
@@ -218,9 +220,34 @@ mod tests {
             }
         );
         assert!(makespan(&b, 2) < makespan(&column_blocks(400, 32), 2) - 0.05);
-        // one thread, or full blocks that do not divide evenly: the plain split
+        // one thread, or more left over than two lanes a thread: the plain split
         assert_eq!(balanced_column_blocks(400, 32, 1), column_blocks(400, 32));
         assert_eq!(balanced_column_blocks(400, 32, 8), column_blocks(400, 32));
+    }
+
+    #[test]
+    fn an_unfinished_round_of_full_blocks_is_cut_too() {
+        // AVX2's PEM blocks of 16 columns: 25 of them for 200 frequencies; on two threads 12
+        // each, and the 25th as two one-lane pieces side by side
+        let b = balanced_column_blocks(400, 16, 2);
+        assert_eq!(b.len(), 26);
+        assert!(b[..24].iter().all(|x| x.nl == 2 && x.count == 16));
+        assert_eq!(
+            b[24..],
+            [
+                ColumnBlock {
+                    first: 384,
+                    count: 8,
+                    nl: 1
+                },
+                ColumnBlock {
+                    first: 392,
+                    count: 8,
+                    nl: 1
+                }
+            ]
+        );
+        assert!(makespan(&b, 2) < makespan(&column_blocks(400, 16), 2) - 0.05);
     }
 
     #[test]

@@ -61,18 +61,21 @@ impl SimdPath {
             .unwrap_or(SimdPath::Generic)
     }
 
-    /// The path named `name` (`PEMTRACK_SIMD`), if this CPU supports it.
-    /// Lanes a row of the march that keep a PEM block fastest on this path: the fused pass
-    /// holds two rows' accumulators in registers, which 4 lanes fill on AVX2's 16 vector
-    /// registers (spilling) but not on AVX-512's 32 (`benches/march_cycles.rs` with `NL=2, 4`:
-    /// on AVX2, 2 lanes march a column 1.4x faster than 4; on AVX-512, 4 lanes are fastest).
+    /// Lanes a row of the march that keep a block fastest on this path (PEM's block width,
+    /// Monte Carlo's sub-block width): the fused pass holds two rows' accumulators in registers,
+    /// which rows of 4 lanes fill on AVX2's 16 vector registers (spilling) but not on AVX-512's
+    /// 32 (`benches/march_cycles.rs` with `NL=2, 4`: on AVX2, rows of 2 lanes march a column
+    /// 1.4x faster than rows of 4; on AVX-512, 4 lanes are fastest). The generic path takes 2 by
+    /// the same count, not measured: AArch64's 32 registers of 128 bits hold as many `f64` as
+    /// AVX2's 16 of 256 (on x86-64 without FMA the path is slow at any width).
     pub fn march_lanes(self) -> usize {
         match self {
-            SimdPath::Avx512 | SimdPath::Generic => 4,
-            SimdPath::Avx2 => 2,
+            SimdPath::Avx512 => 4,
+            SimdPath::Avx2 | SimdPath::Generic => 2,
         }
     }
 
+    /// The path named `name` (`PEMTRACK_SIMD`), if this CPU supports it.
     pub fn parse(name: &str) -> Result<SimdPath> {
         let path = SimdPath::ALL
             .into_iter()

@@ -21,8 +21,8 @@ import numpy as np
 warnings.simplefilter("ignore")
 import pemtrack as pt
 from pemtrack.testing import reduced_case
-# 12 frequencies: 24 PEM columns, one block of 4 lanes on AVX-512 and generic, blocks of 2 and 1
-# lanes on AVX2 (its PEM blocks are narrower): the numbers must not depend on that either
+# 12 frequencies: 24 PEM columns, one block of 4 lanes on AVX-512, blocks of 2 and 1 lanes on AVX2
+# and generic (their PEM blocks are narrower): the numbers must not depend on that either
 case = reduced_case(n_freq=12)
 outs = ["wheel_rail_force_1", "car_body_acceleration", "rail_acceleration", "slab_acceleration"]
 pem = pt.pem(case, outputs=outs, threads=2)
