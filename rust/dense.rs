@@ -159,7 +159,12 @@ pub fn band_lu_in_place(
     inv_diag: &mut [f64],
     matrix: &str,
 ) -> Result<()> {
-    let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut scale = 0.0f64;
+    for i in 0..n {
+        for j in i.saturating_sub(b)..(i + b + 1).min(n) {
+            scale = scale.max(a[i * n + j].abs());
+        }
+    }
     for k in 0..n {
         let p = a[k * n + k];
         if !(p.abs() > 1e-14 * scale) || !p.is_finite() {
@@ -204,11 +209,12 @@ mod tests {
         assert_eq!(bandwidth(n, &m), b);
         let inv = Dense { n, a: m.clone() }.inverse("m").unwrap();
         let mut lu = m.clone();
-        // garbage outside the band must not be read
+        // garbage outside the band must not be read (a huge entry would also spoil the pivot
+        // test's scale)
         for i in 0..n {
             for j in 0..n {
                 if i.abs_diff(j) > b {
-                    lu[i * n + j] = f64::NAN;
+                    lu[i * n + j] = 1e300;
                 }
             }
         }

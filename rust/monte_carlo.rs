@@ -148,6 +148,8 @@ pub fn run_monte_carlo(
 /// runs fastest ([`crate::simd::SimdPath::march_lanes`]: 16 samples on AVX2, whose registers
 /// spill with rows of 32), one after the other; its sums go on from one sub-block to the next in
 /// column order, so they are bitwise those of the block marched at once (tested), on every path.
+/// (A sample that diverges is reported by the first sub-block holding one: its step is the
+/// earliest of that sub-block, not necessarily of the whole block.)
 pub fn run_monte_carlo_blocks(
     sys: &CoupledSystem,
     requests: &[OutputRequest],

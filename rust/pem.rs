@@ -195,10 +195,18 @@ mod tests {
             &paper::run(64),
         )
         .expect("paper system");
+        // one thread: the plain split, [32, 8], [16, 16, 8] and 5 × 8 columns (more threads cut
+        // blocks further, and the layouts could coincide)
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
         let run_with = |width: usize| {
-            run_pem_in_blocks(&sys, &requests, &omegas, &amps, width, &Progress::new())
-                .expect("PEM")
-                .data
+            pool.install(|| {
+                run_pem_in_blocks(&sys, &requests, &omegas, &amps, width, &Progress::new())
+                    .expect("PEM")
+                    .data
+            })
         };
         let wide = run_with(32);
         assert!(wide.iter().any(|z| z.norm() > 0.0));

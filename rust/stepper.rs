@@ -416,7 +416,7 @@ impl<'s> Stepper<'s> {
         // a car's wheels all couple through its bogies, so its S is dense: inverted, and each
         // column's λ = S⁻¹ g is one n_w × n_w product. A train's S is a band (wheels couple
         // within a car and, through the track, with their neighbours a few metres away): its
-        // band LU (n_w·b² instead of n_w³, and n_w·b a column instead of n_w²)
+        // band LU (n_w·b² instead of n_w³, and 2·n_w·b a column instead of n_w²)
         let b = bandwidth(nw, &s.schur);
         if b + 1 < nw {
             s.schur_band = Some(b);

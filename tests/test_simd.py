@@ -21,11 +21,11 @@ import numpy as np
 warnings.simplefilter("ignore")
 import pemtrack as pt
 from pemtrack.testing import reduced_case
-# 12 frequencies: 24 PEM columns, one block of 4 lanes on AVX-512, blocks of 2 and 1 lanes on AVX2
-# and generic (their PEM blocks are narrower): the numbers must not depend on that either
-case = reduced_case(n_freq=12)
+case = reduced_case(n_freq=8)
 outs = ["wheel_rail_force_1", "car_body_acceleration", "rail_acceleration", "slab_acceleration"]
-pem = pt.pem(case, outputs=outs, threads=2)
+# 20 frequencies, 40 PEM columns on two threads: blocks of 32 and 8 columns on AVX-512, of 16, 16
+# and 8 on AVX2 and generic (their PEM blocks are narrower): the numbers must not depend on that
+pem = pt.pem(case.replace("analysis.n_freq", 20), outputs=outs, threads=2)
 mc = pt.monte_carlo(case, n_samples=40, seed=3, outputs=outs, keep=outs[:1], threads=2)
 ballasted = pt.pem(case.replace("track", pt.BallastedTrack(length=40.0)), outputs=outs[:3], threads=2)
 np.savez(sys.argv[1], pem=pem.data, mc_sum_sq=mc.sum_sq, kept=mc.kept_samples, ballasted=ballasted.data)
