@@ -3,7 +3,6 @@
 //! forward sweep of the track solve.
 
 use crate::banded::{BandedCholesky, SymBanded};
-use crate::influence::ContactCorrection;
 use crate::newmark::Newmark;
 use crate::scalar::{Row, LANES};
 
@@ -62,7 +61,7 @@ impl Csr {
 /// previous solve.
 ///
 /// One pass over the track rows: row `i` of `(u, w)` is moved to the next step (its new
-/// displacement is `b_i`, the uncoupled solve, plus the contact correction), and rows of the
+/// displacement is `b_i`: the uncoupled solve with the contact correction added), and rows of the
 /// *next* step's `b` are formed a node pair at a time once all their neighbours are moved, and go
 /// through the forward sweep at once. The state is read once a step. The pairs multiply on the
 /// union of the two rows' patterns: 1.24 × `nnz(M) + nnz(C)` multiply-adds on the paper track
@@ -162,18 +161,17 @@ impl HistoryOperator {
         (a, b)
     }
 
-    /// With `step`: moves `(u, w)` to the new displacements — `b` (the uncoupled solve `x⁰`)
-    /// plus the contact correction — and replaces `b` by the next step's history; without:
-    /// just forms `b` from the current `(u, w)`. Each row
+    /// With `advance`: moves `(u, w)` to the new displacements `b` (the uncoupled solve `x⁰`
+    /// with the contact correction already added) and replaces `b` by the next step's history;
+    /// without: just forms `b` from the current `(u, w)`. Each row
     /// of `b` goes through the forward sweep of `factor` as soon as it and its pair partner are
     /// formed (rows below them are done by then), so `b` leaves holding `R⁻¹ b` and the solve
     /// only has its backward sweep left.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(crate) fn pass<const NL: usize>(
         &self,
         nm: &Newmark,
-        step: Option<&ContactCorrection>,
+        advance: bool,
         u: &mut [Row<NL>],
         w: &mut [Row<NL>],
         b: &mut [Row<NL>],
@@ -181,9 +179,8 @@ impl HistoryOperator {
     ) {
         let n = u.len();
         for i in 0..n + self.reach {
-            if let (Some(cc), true) = (step, i < n) {
-                let mut xn = b[i];
-                cc.add::<NL>(i, &mut xn);
+            if advance && i < n {
+                let xn = b[i];
                 let (ui, wi) = (&mut u[i], &mut w[i]);
                 for g in 0..NL {
                     for q in 0..LANES {

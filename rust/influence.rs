@@ -12,7 +12,6 @@ use crate::scalar::{Lane, Row, LANES};
 #[cfg(target_arch = "x86_64")]
 use crate::simd::SimdPath;
 use rayon::prelude::*;
-use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Influence vectors `g_d = A_t⁻¹ e_d` of the rail DOFs, each kept on the index range where it
@@ -251,13 +250,6 @@ impl RailInfluence {
 pub(crate) struct WheelInfluence {
     pub(crate) y: Vec<Vec<f64>>,
     pub(crate) range: Vec<(usize, usize)>,
-    /// The rows split where the set of wheels whose range covers them changes: segment `s` is
-    /// rows `seg_start[s] .. seg_start[s + 1]`, covered by the wheels
-    /// `seg_wheels[seg_first[s] .. seg_first[s + 1]]` in ascending order (a train's rows each
-    /// test the few wheels near them, not all of them)
-    seg_start: Vec<usize>,
-    seg_first: Vec<usize>,
-    seg_wheels: Vec<usize>,
 }
 
 impl WheelInfluence {
@@ -265,42 +257,7 @@ impl WheelInfluence {
         WheelInfluence {
             y: vec![vec![0.0; n_track]; n_wheels],
             range: vec![(0, 0); n_wheels],
-            // capacity for every step: the buffers never grow in the step loop
-            seg_start: Vec::with_capacity(2 * n_wheels + 1),
-            seg_first: Vec::with_capacity(2 * n_wheels + 1),
-            seg_wheels: Vec::with_capacity(2 * n_wheels * n_wheels + 1),
         }
-    }
-
-    /// The segments of the current ranges (see the fields).
-    #[inline(always)]
-    fn split_rows(&mut self) {
-        let (starts, first, wheels) = (
-            &mut self.seg_start,
-            &mut self.seg_first,
-            &mut self.seg_wheels,
-        );
-        starts.clear();
-        first.clear();
-        wheels.clear();
-        for &(lo, hi) in self.range.iter().filter(|(lo, hi)| lo < hi) {
-            starts.push(lo);
-            starts.push(hi);
-        }
-        starts.sort_unstable();
-        starts.dedup();
-        for s in 0..starts.len().saturating_sub(1) {
-            first.push(wheels.len());
-            let (a, b) = (starts[s], starts[s + 1]);
-            wheels.extend(
-                self.range
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, &(lo, hi))| lo <= a && b <= hi)
-                    .map(|(j, _)| j),
-            );
-        }
-        first.push(wheels.len());
     }
 
     /// `Y_j = Σ_d N_jd g_d` over the rail DOFs `d` of contact point `j` (the previous step's
@@ -329,7 +286,25 @@ impl WheelInfluence {
             }
             range[j] = if lo < hi { (lo, hi) } else { (0, 0) };
         }
-        self.split_rows();
+    }
+
+    /// The contact correction of the track's uncoupled solve, `x += Σ_j Y_j λ_j` on the rows of
+    /// `x` (`λ_j`: `lam[j * NL ..][..NL]`): wheel after wheel, each over its range, so a row that
+    /// several wheels reach adds them in ascending order. A loop of its own over each range, not
+    /// a test in every row of the history pass: that cost a train's pass 15 % and the paper car's
+    /// march 5 % (`march_cycles`: 36.6 against 38.5 ns a row-step).
+    #[inline(always)]
+    pub(crate) fn add_correction<const NL: usize>(&self, lam: &[Lane], x: &mut [Row<NL>]) {
+        for (j, (yj, &(lo, hi))) in self.y.iter().zip(&self.range).enumerate() {
+            let lj: &[Lane] = &lam[j * NL..(j + 1) * NL];
+            for (row, &yi) in x[lo..hi].iter_mut().zip(&yj[lo..hi]) {
+                for g in 0..NL {
+                    for q in 0..LANES {
+                        row[g][q] = yi.mul_add(lj[g][q], row[g][q]);
+                    }
+                }
+            }
+        }
     }
 
     /// Adds the track's part `N_jᵀ Y_k` of the contact Schur complement to `s` (`n_w × n_w`,
@@ -350,86 +325,11 @@ impl WheelInfluence {
     }
 }
 
-/// The contact part of the new track displacements, `Σ_j Y_j λ_j`, added row by row where the
-/// history pass reads them (no pass of its own over the rows).
-pub(crate) struct ContactCorrection<'a> {
-    /// `Y_j = A_t⁻¹ N_j` (zero outside `range[j]`)
-    y: &'a [Vec<f64>],
-    /// the row segments of [`WheelInfluence`] (none on a rigid track)
-    seg_start: &'a [usize],
-    seg_first: &'a [usize],
-    seg_wheels: &'a [usize],
-    /// the union of the ranges: most rows are outside it and need one test
-    span: (usize, usize),
-    /// `λ_j`, `[j * nl + l]`
-    lam: &'a [Lane],
-    /// the segment of the row added last: the pass adds rows in ascending order, so the next
-    /// row's segment is this one or the next (a search only for rows out of order)
-    cursor: Cell<usize>,
-}
-
-impl<'a> ContactCorrection<'a> {
-    /// The correction by forces `lam` through `wheels` (`on_track` false: a rigid track, none).
-    pub(crate) fn new(wheels: &'a WheelInfluence, on_track: bool, lam: &'a [Lane]) -> Self {
-        let starts = if on_track {
-            wheels.seg_start.as_slice()
-        } else {
-            &[]
-        };
-        let span = match (starts.first(), starts.last()) {
-            (Some(&a), Some(&b)) => (a, b),
-            _ => (usize::MAX, 0),
-        };
-        ContactCorrection {
-            y: &wheels.y,
-            seg_start: starts,
-            seg_first: &wheels.seg_first,
-            seg_wheels: &wheels.seg_wheels,
-            span,
-            lam,
-            cursor: Cell::new(0),
-        }
-    }
-
-    /// The segment holding row `i` (within the span).
-    #[inline(always)]
-    fn segment_of(&self, i: usize) -> usize {
-        let (starts, s) = (self.seg_start, self.cursor.get());
-        let s = if (starts[s]..starts[s + 1]).contains(&i) {
-            s
-        } else if i >= starts[s + 1] && i < starts[s + 2] {
-            // `s + 1` holds row i and lies within the span, so `s + 2` is a start too
-            s + 1
-        } else {
-            starts.partition_point(|&b| b <= i) - 1
-        };
-        self.cursor.set(s);
-        s
-    }
-
-    #[inline(always)]
-    pub(crate) fn add<const NL: usize>(&self, i: usize, row: &mut Row<NL>) {
-        if !(self.span.0..self.span.1).contains(&i) {
-            return;
-        }
-        let s = self.segment_of(i);
-        for &j in &self.seg_wheels[self.seg_first[s]..self.seg_first[s + 1]] {
-            let (yi, lj) = (self.y[j][i], &self.lam[j * NL..(j + 1) * NL]);
-            for g in 0..NL {
-                for q in 0..LANES {
-                    row[g][q] = yi.mul_add(lj[g][q], row[g][q]);
-                }
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::newmark::Newmark;
     use crate::paper;
-    use crate::scalar::ZERO_LANE;
     use crate::track::TrackModel;
 
     /// `A_t` of the paper's track (`n_slabs` slabs) at time step `dt`, factored.
@@ -502,35 +402,41 @@ mod tests {
         );
     }
 
-    /// The row segments list, for every row, exactly the wheels whose range covers it, in
-    /// ascending order (overlapping, nested, touching, empty and disjoint ranges), whatever the order
-    /// in which the rows are asked for.
+    /// The correction adds `Y_j λ_j` of every wheel whose range covers a row, in ascending wheel
+    /// order, bit for bit as a sum written out row by row (overlapping, nested, touching, empty
+    /// and disjoint ranges).
     #[test]
-    fn row_segments_list_the_covering_wheels_in_order() {
-        let n = 60;
-        let mut w = WheelInfluence::zeros(n, 6);
+    fn the_correction_adds_the_covering_wheels_in_order() {
+        let (n, nw) = (60, 6);
+        let mut w = WheelInfluence::zeros(n, nw);
         w.range = vec![(40, 55), (30, 50), (0, 0), (10, 20), (20, 25), (12, 18)];
-        w.split_rows();
-        let lam = vec![ZERO_LANE; 6];
-        let c = ContactCorrection::new(&w, true, &lam);
-        // ascending (the pass), descending and jumping (the observed rows) from the same cursor
-        let order = (0..n)
-            .chain((0..n).rev())
-            .chain((0..n).map(|i| (i * 37) % n));
-        for i in order {
-            let want: Vec<usize> = (0..6)
-                .filter(|&j| (w.range[j].0..w.range[j].1).contains(&i))
-                .collect();
-            let got: Vec<usize> = if (c.span.0..c.span.1).contains(&i) {
-                let s = c.segment_of(i);
-                c.seg_wheels[c.seg_first[s]..c.seg_first[s + 1]].to_vec()
-            } else {
-                vec![]
-            };
-            assert_eq!(got, want, "row {i}");
+        for (j, &(lo, hi)) in w.range.clone().iter().enumerate() {
+            for i in lo..hi {
+                w.y[j][i] = 1.0 / (1.0 + (i * 7 + j * 3) as f64);
+            }
         }
-        let rigid = ContactCorrection::new(&w, false, &lam);
-        assert!(rigid.seg_start.is_empty() && rigid.span == (usize::MAX, 0));
+        let lam: Vec<Lane> = (0..nw * 2)
+            .map(|k| std::array::from_fn(|q| (k * LANES + q) as f64 * 0.37 - 3.1))
+            .collect();
+        let start: Vec<Row<2>> = (0..n)
+            .map(|i| std::array::from_fn(|g| std::array::from_fn(|q| (i + g + q) as f64 * 1e-3)))
+            .collect();
+        let mut x = start.clone();
+        w.add_correction::<2>(&lam, &mut x);
+        for i in 0..n {
+            let mut want = start[i];
+            for j in (0..nw).filter(|&j| (w.range[j].0..w.range[j].1).contains(&i)) {
+                for g in 0..2 {
+                    for q in 0..LANES {
+                        want[g][q] = w.y[j][i].mul_add(lam[j * 2 + g][q], want[g][q]);
+                    }
+                }
+            }
+            assert!(
+                (0..2).all(|g| (0..LANES).all(|q| x[i][g][q].to_bits() == want[g][q].to_bits())),
+                "row {i}"
+            );
+        }
     }
 
     /// Cancellation stops the set-up with `Cancelled`.

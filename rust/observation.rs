@@ -3,7 +3,6 @@
 
 use crate::block::BlockState;
 use crate::error::Result;
-use crate::influence::ContactCorrection;
 use crate::newmark::Newmark;
 use crate::outputs::{OutputDef, OutputRequest, Quantity, Source};
 use crate::scalar::{axpy, rows_mut, Lane, Row, LANES, ZERO_LANE};
@@ -143,21 +142,14 @@ impl TrackObservation {
         }
     }
 
-    /// Before a history pass: the new displacements (the uncoupled solve `x0` plus the contact
-    /// correction) and the old `u` (kept in the acceleration slots until [`Self::finish`]).
+    /// Before a history pass: the new displacements `x` (the uncoupled solve with the contact
+    /// correction added) and the old `u` (kept in the acceleration slots until [`Self::finish`]).
     #[inline(always)]
-    pub(crate) fn capture<const NL: usize>(
-        &mut self,
-        x0: &[Row<NL>],
-        cc: &ContactCorrection,
-        u: &[Row<NL>],
-    ) {
+    pub(crate) fn capture<const NL: usize>(&mut self, x: &[Row<NL>], u: &[Row<NL>]) {
         let nd = self.dofs.len();
         let slots = rows_mut::<NL>(&mut self.values);
         for (s, &d) in self.dofs.iter().enumerate() {
-            let mut x = x0[d];
-            cc.add::<NL>(d, &mut x);
-            slots[s] = x;
+            slots[s] = x[d];
             slots[2 * nd + s] = u[d];
         }
     }

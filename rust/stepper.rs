@@ -16,7 +16,8 @@
 //! ## A step
 //! 1. predictor: the uncoupled solves `x⁰ = A⁻¹ b` of vehicle and track;
 //! 2. contact: the contact points, the Schur complement `S`, and the forces `λ` of every column;
-//! 3. corrector: `x = x⁰ + (correction by λ)`, fused for the track with the next step's history;
+//! 3. corrector: `x = x⁰ + (correction by λ)` (for the track `Σ_j Y_j λ_j` over each wheel's
+//!    range), then the fused pass that moves the track's history and forms the next step's;
 //! 4. record: contact forces every step, outputs every `output_every` steps.
 //!
 //! All buffers of a block (`BlockScratch`) are allocated before its first step.
@@ -27,7 +28,7 @@ use crate::contact::Contacts;
 use crate::dense::{band_lu_in_place, bandwidth, invert_into, Dense};
 use crate::error::{CoreError, Result};
 use crate::history::HistoryOperator;
-use crate::influence::{ContactCorrection, RailInfluence, WheelInfluence};
+use crate::influence::{RailInfluence, WheelInfluence};
 use crate::newmark::Newmark;
 use crate::observation::{OutputMap, TrackObservation};
 use crate::outputs::OutputRequest;
@@ -561,7 +562,7 @@ impl<'s> Stepper<'s> {
     #[inline(always)]
     fn track_pass<const NL: usize>(
         &self,
-        step: Option<&ContactCorrection>,
+        advance: bool,
         u: &mut [Lane],
         w: &mut [Lane],
         rhs: &mut [Lane],
@@ -569,7 +570,7 @@ impl<'s> Stepper<'s> {
         if let Some(t) = &self.track {
             t.history.pass::<NL>(
                 &self.newmark,
-                step,
+                advance,
                 rows_mut(u),
                 rows_mut(w),
                 rows_mut(rhs),
@@ -664,7 +665,7 @@ impl<'s> Stepper<'s> {
         self.record_start(&mut st, rest, input, rec, &mut s);
         let (mut u, mut w) = self.history_form(&mut st);
         // history of the first step; later ones come out of the fused update
-        self.track_pass::<NL>(None, &mut u, &mut w, &mut s.rhs_t);
+        self.track_pass::<NL>(false, &mut u, &mut w, &mut s.rhs_t);
 
         for n in 1..=self.sys.run.n_steps {
             // predictor: the uncoupled solves x⁰ (the track's forward sweep was done in the
@@ -680,17 +681,19 @@ impl<'s> Stepper<'s> {
             guard.note_irregularity(&s.r);
             self.solve_contact_forces::<NL>(n, &mut s, &mut guard.lam_max)?;
 
-            // corrector: x = x⁰ + correction; x_t = x_t⁰ + Σ_j Y_j λ_j is added as the fused
-            // pass reads each row, which also forms the next step's history
+            // corrector: x = x⁰ + correction; x_t = x_t⁰ + Σ_j Y_j λ_j over the wheels' ranges,
+            // then the fused pass moves the history to x_t and forms the next step's
             self.vehicle.correct::<NL>(&s.lam, &mut s.xv0);
-            let correction = ContactCorrection::new(&s.wheels, s.contacts.is_some(), &s.lam);
+            if s.contacts.is_some() {
+                s.wheels
+                    .add_correction::<NL>(&s.lam, rows_mut(&mut s.rhs_t));
+            }
             let record = n % every == 0;
             if record {
-                // the pass overwrites x_t⁰ and u: the observed DOFs keep what they need first
-                s.observed
-                    .capture::<NL>(rows(&s.rhs_t), &correction, rows(&u));
+                // the pass overwrites x_t and u: the observed DOFs keep what they need first
+                s.observed.capture::<NL>(rows(&s.rhs_t), rows(&u));
             }
-            self.track_pass::<NL>(Some(&correction), &mut u, &mut w, &mut s.rhs_t);
+            self.track_pass::<NL>(true, &mut u, &mut w, &mut s.rhs_t);
             nm.advance(&mut st.xv, &mut st.vv, &mut st.av, &s.xv0);
 
             // record
