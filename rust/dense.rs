@@ -4,7 +4,7 @@
 //! the right tool. Generic over [`Scalar`] so that the harmonic solves reuse it.
 
 use crate::error::{CoreError, Result};
-use crate::scalar::Scalar;
+use crate::scalar::{axpy, Lane, Scalar, LANES};
 
 /// A square row-major matrix.
 #[derive(Clone, Debug, PartialEq)]
@@ -187,12 +187,33 @@ pub fn band_lu_in_place(
     Ok(())
 }
 
+/// Solves `L U x = g` in place for lanes of columns, with the factors of [`band_lu_in_place`]
+/// (`lu`, half-bandwidth `b`, `inv_diag`): forward through `L`, then backward through `U`.
+#[inline(always)]
+pub fn band_lu_solve(n: usize, b: usize, lu: &[f64], inv_diag: &[f64], g: &mut [Lane]) {
+    for j in 0..n {
+        for k in j.saturating_sub(b)..j {
+            let gk = g[k];
+            axpy(&mut g[j], -lu[j * n + k], &gk);
+        }
+    }
+    for j in (0..n).rev() {
+        for k in j + 1..(j + b + 1).min(n) {
+            let gk = g[k];
+            axpy(&mut g[j], -lu[j * n + k], &gk);
+        }
+        for q in 0..LANES {
+            g[j][q] *= inv_diag[j];
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The band LU of a diagonally dominant band matrix solves it (checked against the dense
-    /// inverse), and reads nothing outside the band.
+    /// The band LU of a diagonally dominant band matrix and its lane solve solve it (checked
+    /// against the dense inverse), and read nothing outside the band.
     #[test]
     fn band_lu_solves_a_band_matrix() {
         let (n, b) = (12, 3);
@@ -220,22 +241,20 @@ mod tests {
         }
         let mut inv_diag = vec![0.0; n];
         band_lu_in_place(n, b, &mut lu, &mut inv_diag, "m").unwrap();
-        let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        // a different right-hand side in every column of the lane
+        let rhs: Vec<Lane> = (0..n)
+            .map(|i| std::array::from_fn(|q| ((i * LANES + q) as f64 * 0.7).sin()))
+            .collect();
         let mut x = rhs.clone();
+        band_lu_solve(n, b, &lu, &inv_diag, &mut x);
         for i in 0..n {
-            for k in i.saturating_sub(b)..i {
-                x[i] -= lu[i * n + k] * x[k];
+            for q in 0..LANES {
+                let want: f64 = (0..n).map(|k| inv.at(i, k) * rhs[k][q]).sum();
+                assert!(
+                    (x[i][q] - want).abs() < 1e-14 * want.abs().max(1.0),
+                    "{i}, {q}"
+                );
             }
-        }
-        for i in (0..n).rev() {
-            for k in i + 1..(i + b + 1).min(n) {
-                x[i] -= lu[i * n + k] * x[k];
-            }
-            x[i] *= inv_diag[i];
-        }
-        for i in 0..n {
-            let want: f64 = (0..n).map(|k| inv.at(i, k) * rhs[k]).sum();
-            assert!((x[i] - want).abs() < 1e-14 * want.abs().max(1.0), "{i}");
         }
         let mut zero = vec![0.0; n * n];
         zero[0] = 1.0;

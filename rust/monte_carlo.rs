@@ -158,11 +158,12 @@ pub fn run_monte_carlo_blocks(
     settings: &McSettings,
     progress: &Progress,
 ) -> Result<Vec<McBlock>> {
-    let width = LANES * crate::simd::selected()?.march_lanes();
+    let width = crate::simd::march_columns(sys.run.block_columns)?;
     run_monte_carlo_in(sys, requests, omegas, amplitudes, settings, width, progress)
 }
 
-/// [`run_monte_carlo_blocks`] with sub-blocks of up to `width` samples (8, 16 or 32).
+/// [`run_monte_carlo_blocks`] with sub-blocks of up to `width` samples (8, 16 or 32, at most
+/// `block_columns`).
 fn run_monte_carlo_in(
     sys: &CoupledSystem,
     requests: &[OutputRequest],
@@ -200,7 +201,7 @@ fn run_monte_carlo_in(
         ));
     }
     let blocks = column_blocks(settings.n_samples, sys.run.block_columns);
-    let subs_of = |blk: &ColumnBlock| column_blocks(blk.count, width.min(sys.run.block_columns));
+    let subs_of = |blk: &ColumnBlock| column_blocks(blk.count, width);
     let n_steps = sys.run.n_steps;
     // the set-up first, then the march of every sub-block
     let marches: usize = blocks.iter().map(|b| subs_of(b).len()).sum();

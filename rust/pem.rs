@@ -5,9 +5,8 @@
 //! of every output gives `S_uu(ω_k, t) = |ũ|²` (done in Python). Frequencies are independent,
 //! so blocks of up to `block_columns / 2` frequencies (narrower where the instruction set marches
 //! narrow rows faster, see [`crate::simd::SimdPath::march_lanes`]) march through all steps on
-//! separate threads
-//! (the last, narrower block cut so that it does not run alone, see
-//! [`balanced_column_blocks`]); each block writes its own frequencies' slice of the result, so
+//! separate threads (what is left after the last whole round of blocks cut so that it does not
+//! run with threads idle, see [`balanced_column_blocks`]); each block writes its own frequencies' slice of the result, so
 //! the numbers do not depend on the thread count or the split, and the result is the only copy
 //! of the responses.
 
@@ -79,10 +78,7 @@ pub fn run_pem(
     }
     // frequencies are independent, so the block width changes no number (tested): PEM marches
     // in the width the instruction set runs fastest, within `block_columns`
-    let width = sys
-        .run
-        .block_columns
-        .min(LANES * crate::simd::selected()?.march_lanes());
+    let width = crate::simd::march_columns(sys.run.block_columns)?;
     run_pem_in_blocks(sys, requests, omegas, amplitudes, width, progress)
 }
 

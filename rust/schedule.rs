@@ -56,11 +56,14 @@ pub fn balanced_column_blocks(
     threads: usize,
 ) -> Vec<ColumnBlock> {
     let mut blocks = column_blocks(n_cols, block_columns);
+    if threads < 2 {
+        return blocks;
+    }
     let full = n_cols / block_columns;
-    let keep = full - full % threads.max(1);
+    let keep = full - full % threads;
     let tail = keep * block_columns;
     let lanes = (n_cols - tail).div_ceil(LANES);
-    if threads < 2 || lanes < 2 || lanes > 2 * threads {
+    if lanes < 2 || lanes > 2 * threads {
         return blocks;
     }
     blocks.truncate(keep);

@@ -106,6 +106,12 @@ impl SimdPath {
 
 static SELECTED: OnceLock<Result<SimdPath>> = OnceLock::new();
 
+/// Columns of a block of the march on the selected path, within `block_columns`: rows of
+/// [`SimdPath::march_lanes`] lanes.
+pub fn march_columns(block_columns: usize) -> Result<usize> {
+    Ok(block_columns.min(crate::scalar::LANES * selected()?.march_lanes()))
+}
+
 /// The path the march runs on: `PEMTRACK_SIMD` if set, else [`SimdPath::best`]; decided once.
 pub fn selected() -> Result<SimdPath> {
     SELECTED

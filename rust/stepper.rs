@@ -25,7 +25,7 @@
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::block::{BlockInput, BlockState, Recorder};
 use crate::contact::Contacts;
-use crate::dense::{band_lu_in_place, bandwidth, invert_into, Dense};
+use crate::dense::{band_lu_in_place, band_lu_solve, bandwidth, invert_into, Dense};
 use crate::error::{CoreError, Result};
 use crate::history::HistoryOperator;
 use crate::influence::{RailInfluence, WheelInfluence};
@@ -489,22 +489,7 @@ impl<'s> Stepper<'s> {
             }
             if let Some(b) = s.schur_band {
                 // a train: S = L U in band form (see `contact_coupling`); g becomes λ in place
-                let lu = &s.schur;
-                for j in 0..nw {
-                    for k in j.saturating_sub(b)..j {
-                        let gk = g[k];
-                        axpy(&mut g[j], -lu[j * nw + k], &gk);
-                    }
-                }
-                for j in (0..nw).rev() {
-                    for k in j + 1..(j + b + 1).min(nw) {
-                        let gk = g[k];
-                        axpy(&mut g[j], -lu[j * nw + k], &gk);
-                    }
-                    for q in 0..LANES {
-                        g[j][q] *= sinv[j];
-                    }
-                }
+                band_lu_solve(nw, b, &s.schur, sinv, g);
             }
             for j in 0..nw {
                 let acc = match s.schur_band {
