@@ -265,23 +265,29 @@ impl BandedLdlt<f64> {
         };
         let forward_pairs = RowPairs::build(n / 2, |k| {
             let (a, b) = (2 * k, 2 * k + 1);
-            let far = (first[a]..a.saturating_sub(1)).map(|j| [r_at(a, j), r_at(b, j)]);
+            // offsets from row 0
+            let far: Vec<_> = (first[a]..a.saturating_sub(1))
+                .map(|j| (j, [r_at(a, j), r_at(b, j)]))
+                .collect();
             let newest = if a > 0 {
                 [r_at(a, a - 1), r_at(b, a - 1)]
             } else {
                 [0.0; 2]
             };
-            (far.collect(), newest, r_at(b, a))
+            (far, newest, r_at(b, a))
         });
         let backward_pairs = RowPairs::build(n / 2, |k| {
             let (a, b) = (n - 1 - 2 * k, n - 2 - 2 * k);
-            let far = (a + 2..=last[a].max(a + 1)).map(|j| [r_at(j, a), r_at(j, b)]);
+            // offsets from row a + 2
+            let far: Vec<_> = (a + 2..=last[a].max(a + 1))
+                .map(|j| (j - (a + 2), [r_at(j, a), r_at(j, b)]))
+                .collect();
             let newest = if a + 1 < n {
                 [r_at(a + 1, a), r_at(a + 1, b)]
             } else {
                 [0.0; 2]
             };
-            (far.collect(), newest, r_at(a, b))
+            (far, newest, r_at(a, b))
         });
         Ok(BandedCholesky {
             n,
@@ -389,23 +395,37 @@ pub struct BandedCholesky {
 /// Forward (`R y = b`): pair `k` is rows `(2k, 2k + 1)`, far rows `first[2k] .. 2k − 1`,
 /// newest `2k − 1`. Backward (`Rᵀ x = y`): pair `k` is rows `(i, i − 1)` with `i = n − 1 − 2k`,
 /// far rows `i + 2 ..`, newest `i + 1`. Profiles are monotone, so in both directions row `b`'s
-/// reach lies within row `a`'s and the far rows are one contiguous run.
+/// reach lies within row `a`'s and the far rows are one contiguous run of the solution.
+///
+/// A far row whose coefficients are both zero is left out (`row` holds the offsets of the
+/// others in the run, ascending). The profile holds many: the rotations of nodes beyond the
+/// next one, and the monotone profile's extension of short rows; on the paper track 20 % of
+/// the far entries. Leaving them out changes no number: the entries kept are subtracted in the
+/// same order, and the products left out were zeros.
 #[derive(Clone, Debug, Default)]
 struct RowPairs {
     start: Vec<usize>,
+    row: Vec<u32>,
     far: Vec<[f64; 2]>,
     newest: Vec<[f64; 2]>,
     link: Vec<f64>,
 }
 
 impl RowPairs {
-    /// `pair(k)` gives pair `k`'s far coefficients, newest coefficients and link.
-    fn build(n_pairs: usize, pair: impl Fn(usize) -> (Vec<[f64; 2]>, [f64; 2], f64)) -> Self {
+    /// `pair(k)` gives pair `k`'s far rows (offset in the run, coefficients), newest
+    /// coefficients and link.
+    fn build(
+        n_pairs: usize,
+        pair: impl Fn(usize) -> (Vec<(usize, [f64; 2])>, [f64; 2], f64),
+    ) -> Self {
         let mut p = RowPairs::default();
         for k in 0..n_pairs {
             let (far, newest, link) = pair(k);
             p.start.push(p.far.len());
-            p.far.extend(far);
+            for (j, c) in far.into_iter().filter(|(_, c)| c[0] != 0.0 || c[1] != 0.0) {
+                p.row.push(j as u32);
+                p.far.push(c);
+            }
             p.newest.push(newest);
             p.link.push(link);
         }
@@ -414,7 +434,7 @@ impl RowPairs {
     }
 
     /// Solves pair `k` in place: `a ← (a − Σ c_a x_j) d_a`, then
-    /// `b ← (b − Σ c_b x_j − link · a) d_b`, over `far_rows` (matching `far`) and `newest`.
+    /// `b ← (b − Σ c_b x_j − link · a) d_b`, over the far rows (`far_rows[row[..]]`) and `newest`.
     #[inline(always)]
     fn solve<const NL: usize>(
         &self,
@@ -425,9 +445,9 @@ impl RowPairs {
         inv_diag: (f64, f64),
     ) {
         let (mut a, mut b) = (*rows.0, *rows.1);
-        let far = &self.far[self.start[k]..self.start[k + 1]];
-        for (c, xj) in far.iter().zip(far_rows) {
-            eliminate_pair(c, xj, &mut a, &mut b);
+        let range = self.start[k]..self.start[k + 1];
+        for (c, &j) in self.far[range.clone()].iter().zip(&self.row[range]) {
+            eliminate_pair(c, &far_rows[j as usize], &mut a, &mut b);
         }
         if let Some(xj) = newest {
             eliminate_pair(&self.newest[k], xj, &mut a, &mut b);
@@ -531,12 +551,11 @@ impl BandedCholesky {
         let (a, b) = (2 * k, 2 * k + 1);
         let (done, rest) = x.split_at_mut(a);
         let (ra, rb) = rest.split_at_mut(1);
-        let end = a.saturating_sub(1);
-        let far = &done[self.first[a].min(end)..end];
+        // the far rows' offsets count from row 0
         self.forward_pairs.solve::<NL>(
             k,
             (&mut ra[0], &mut rb[0]),
-            far,
+            done,
             done.last(),
             (self.inv_diag[a], self.inv_diag[b]),
         );

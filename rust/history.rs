@@ -78,11 +78,16 @@ pub(crate) struct HistoryOperator {
 /// Rows `(2k, 2k + 1)` of a sparse matrix on the union of their patterns, `[a_2k,j, a_2k+1,j]`
 /// (zero where one row has no entry): a pair of rows loads each source row once. Track DOFs
 /// come in node pairs `(w, θ)`, whose rows couple the same neighbours.
+///
+/// Where the second row is empty (the dampers of slab and roadbed act on their displacements
+/// only, so `C` has no rotation rows there) the pair is multiplied as the first row alone
+/// (`lone`): the same sums, without the second row's products with zero.
 #[derive(Clone, Debug, Default)]
 struct RowPairCsr {
     start: Vec<usize>,
     col: Vec<u32>,
     val: Vec<[f64; 2]>,
+    lone: Vec<bool>,
 }
 
 impl RowPairCsr {
@@ -113,6 +118,7 @@ impl RowPairCsr {
                 }
             }
             merged.sort_by_key(|e| e.0);
+            p.lone.push(merged.iter().all(|(_, v)| v[1] == 0.0));
             for (j, v) in merged {
                 p.col.push(j);
                 p.val.push(v);
@@ -148,12 +154,24 @@ impl HistoryOperator {
         let mut b = [[0.0; LANES]; NL];
         for (mat, src) in [(&self.m_pairs, u), (&self.c_pairs, w)] {
             let range = mat.start[k]..mat.start[k + 1];
-            for (&j, v) in mat.col[range.clone()].iter().zip(&mat.val[range]) {
-                let s = &src[j as usize];
-                for g in 0..NL {
-                    for q in 0..LANES {
-                        a[g][q] = v[0].mul_add(s[g][q], a[g][q]);
-                        b[g][q] = v[1].mul_add(s[g][q], b[g][q]);
+            let entries = mat.col[range.clone()].iter().zip(&mat.val[range]);
+            if mat.lone[k] {
+                for (&j, v) in entries {
+                    let s = &src[j as usize];
+                    for g in 0..NL {
+                        for q in 0..LANES {
+                            a[g][q] = v[0].mul_add(s[g][q], a[g][q]);
+                        }
+                    }
+                }
+            } else {
+                for (&j, v) in entries {
+                    let s = &src[j as usize];
+                    for g in 0..NL {
+                        for q in 0..LANES {
+                            a[g][q] = v[0].mul_add(s[g][q], a[g][q]);
+                            b[g][q] = v[1].mul_add(s[g][q], b[g][q]);
+                        }
                     }
                 }
             }
