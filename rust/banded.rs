@@ -489,13 +489,14 @@ impl BandedCholesky {
     /// Solves `A X = B` in place for `nl · LANES` columns. `x` is row-major: row `i` is
     /// `x[i*nl .. (i+1)*nl]`, each [`Lane`] holding [`LANES`] columns.
     ///
-    /// Widths of 1, 2, 4 and 8 lanes run in place ([`Self::solve_rows`]; the march uses up to 4);
+    /// Widths of 1, 2, 3, 4 and 8 lanes run in place ([`Self::solve_rows`]; the march uses up to 4);
     /// other widths are solved in groups of those through a contiguous copy.
     pub fn solve_lanes(&self, x: &mut [Lane], nl: usize) {
         debug_assert_eq!(x.len(), self.n * nl);
         match nl {
             1 => self.solve_rows::<1>(x.as_chunks_mut().0),
             2 => self.solve_rows::<2>(x.as_chunks_mut().0),
+            3 => self.solve_rows::<3>(x.as_chunks_mut().0),
             4 => self.solve_rows::<4>(x.as_chunks_mut().0),
             8 => self.solve_rows::<8>(x.as_chunks_mut().0),
             _ => {

@@ -180,8 +180,9 @@ impl<'a> SampledIrregularity<'a> {
         match self.nl {
             1 => self.combine::<1>(r),
             2 => self.combine::<2>(r),
+            3 => self.combine::<3>(r),
             4 => self.combine::<4>(r),
-            nl => unreachable!("the march admits widths 1, 2 and 4, not {nl}"),
+            nl => unreachable!("the march admits widths 1 to 4, not {nl}"),
         }
     }
 

@@ -206,7 +206,7 @@ mod tests {
         };
         let wide = run_with(32);
         assert!(wide.iter().any(|z| z.norm() > 0.0));
-        for width in [8, 16] {
+        for width in [8, 16, 24] {
             assert!(run_with(width) == wide, "block of {width} columns");
         }
     }

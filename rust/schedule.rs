@@ -11,8 +11,19 @@ use crate::scalar::LANES;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+/// The row widths, in lanes, that the march is compiled for (see [`crate::stepper::Stepper::march`]).
+pub const MARCH_WIDTHS: [usize; 4] = [1, 2, 3, 4];
+
+/// The narrowest compiled row width that holds `lanes` lanes (at most 4).
+pub fn compiled_width(lanes: usize) -> usize {
+    MARCH_WIDTHS
+        .into_iter()
+        .find(|&w| w >= lanes)
+        .unwrap_or(MARCH_WIDTHS[MARCH_WIDTHS.len() - 1])
+}
+
 /// A block of consecutive columns marched by one thread: columns `first .. first + count`,
-/// in `nl` lanes a row (`nl` is a compiled width: 1, 2 or 4).
+/// in `nl` lanes a row (`nl` is one of [`MARCH_WIDTHS`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ColumnBlock {
     pub first: usize,
@@ -31,7 +42,7 @@ pub fn column_blocks(n_cols: usize, block_columns: usize) -> Vec<ColumnBlock> {
             ColumnBlock {
                 first,
                 count,
-                nl: count.div_ceil(LANES).next_power_of_two(),
+                nl: compiled_width(count.div_ceil(LANES)),
             }
         })
         .collect()
@@ -75,7 +86,7 @@ pub fn balanced_column_blocks(
         blocks.push(ColumnBlock {
             first,
             count,
-            nl: width.next_power_of_two(),
+            nl: compiled_width(width),
         });
         first += count;
     }
@@ -159,18 +170,18 @@ mod tests {
         for b in blocks {
             assert_eq!(b.first, next);
             assert!(b.count >= 1 && b.count <= b.nl * LANES, "{b:?}");
-            assert!([1, 2, 4].contains(&b.nl), "{b:?}");
+            assert!(MARCH_WIDTHS.contains(&b.nl), "{b:?}");
             next += b.count;
         }
         assert_eq!(next, n_cols);
     }
 
     /// Greedy makespan of the blocks on `threads` threads, in the cost model of the docs
-    /// (1, 2, 4 lanes cost 0.6, 0.7, 1).
+    /// (1, 2, 4 lanes cost 0.6, 0.7, 1 on AVX-512; 3 lanes taken between 2 and 4).
     fn makespan(blocks: &[ColumnBlock], threads: usize) -> f64 {
         let mut busy = vec![0.0f64; threads];
         for b in blocks {
-            let cost = [0.6, 0.7, 0.0, 1.0][b.nl - 1];
+            let cost = [0.6, 0.7, 0.85, 1.0][b.nl - 1];
             let t = (0..threads)
                 .min_by(|&a, &c| busy[a].total_cmp(&busy[c]))
                 .expect("threads >= 1");
@@ -181,7 +192,8 @@ mod tests {
 
     #[test]
     fn balanced_blocks_partition_the_columns_and_never_end_later() {
-        for block_columns in [8, 16, 32] {
+        // 24: AVX2's PEM blocks
+        for block_columns in [8, 16, 24, 32] {
             for n_cols in 1..=300 {
                 let plain = column_blocks(n_cols, block_columns);
                 assert_partition(&plain, n_cols);
@@ -251,6 +263,19 @@ mod tests {
             ]
         );
         assert!(makespan(&b, 2) < makespan(&column_blocks(400, 16), 2) - 0.05);
+    }
+
+    #[test]
+    fn blocks_of_three_lanes_leave_two_one_lane_pieces_of_the_paper_run() {
+        // AVX2's PEM blocks of 24 columns: 16 of them for 200 frequencies (8 a thread on two),
+        // and the 16 columns left as two one-lane pieces
+        let b = balanced_column_blocks(400, 24, 2);
+        assert_eq!(b.len(), 18);
+        assert!(b[..16].iter().all(|x| x.nl == 3 && x.count == 24));
+        assert!(b[16..].iter().all(|x| x.nl == 1 && x.count == 8));
+        assert_eq!(b[17].first, 392);
+        // a block of 24 columns is marched in 3 lanes, not 4
+        assert_eq!(column_blocks(24, 32)[0].nl, 3);
     }
 
     #[test]

@@ -71,7 +71,8 @@ impl SimdPath {
     pub fn march_lanes(self) -> usize {
         match self {
             SimdPath::Avx512 => 4,
-            SimdPath::Avx2 | SimdPath::Generic => 2,
+            SimdPath::Avx2 => 3,
+            SimdPath::Generic => 2,
         }
     }
 

@@ -626,6 +626,7 @@ impl<'s> Stepper<'s> {
         match st.nl {
             1 => self.march_nl::<1>(st, rest, input, rec, progress),
             2 => self.march_nl::<2>(st, rest, input, rec, progress),
+            3 => self.march_nl::<3>(st, rest, input, rec, progress),
             4 => self.march_nl::<4>(st, rest, input, rec, progress),
             nl => Err(CoreError::Internal(format!(
                 "unsupported block width {nl} lanes"
