@@ -517,8 +517,15 @@ impl<'s> Stepper<'s> {
         Ok(())
     }
 
-    /// Initial acceleration of a block at rest: `M a₀ = f₀` from the contact forces alone.
-    fn rest_acceleration(&self, st: &mut BlockState, contacts: &Option<Contacts>, lam: &[Lane]) {
+    /// Initial acceleration of a block at rest: `M a₀ = f₀` from the contact forces alone
+    /// (inlined into the march: compiled for its instruction set, like the sweeps of a step).
+    #[inline(always)]
+    fn rest_acceleration<const NL: usize>(
+        &self,
+        st: &mut BlockState,
+        contacts: &Option<Contacts>,
+        lam: &[Lane],
+    ) {
         let nl = st.nl;
         let vm = &self.sys.vehicle_matrices;
         for (j, &wd) in vm.wheel_dofs.iter().enumerate() {
@@ -539,7 +546,7 @@ impl<'s> Stepper<'s> {
                     }
                 }
             }
-            t.mass_factor.solve_lanes(&mut st.at, nl);
+            t.mass_factor.solve_rows::<NL>(rows_mut(&mut st.at));
         }
     }
 
@@ -648,7 +655,7 @@ impl<'s> Stepper<'s> {
         let mut s = BlockScratch::new(self, NL);
         let mut guard = DivergenceGuard::<NL>::new();
 
-        self.record_start(&mut st, rest, input, rec, &mut s);
+        self.record_start::<NL>(&mut st, rest, input, rec, &mut s);
         let (mut u, mut w) = self.history_form(&mut st);
         // history of the first step; later ones come out of the fused update
         self.track_pass::<NL>(false, &mut u, &mut w, &mut s.rhs_t);
@@ -701,7 +708,7 @@ impl<'s> Stepper<'s> {
     /// t = 0: the contact forces of the initial state (from rest, also the initial
     /// acceleration they cause), recorded.
     #[inline(always)]
-    fn record_start(
+    fn record_start<const NL: usize>(
         &self,
         st: &mut BlockState,
         rest: bool,
@@ -712,7 +719,7 @@ impl<'s> Stepper<'s> {
         input.irregularity(0, &mut s.r);
         self.contact_forces_of(st, &s.contacts, &s.r, &mut s.lam);
         if rest {
-            self.rest_acceleration(st, &s.contacts, &s.lam);
+            self.rest_acceleration::<NL>(st, &s.contacts, &s.lam);
         }
         s.observed.set_from_state(&st.xt, &st.vt, &st.at);
         rec.contact_forces(0, &s.lam);
