@@ -64,8 +64,9 @@ impl Csr {
 /// displacement is `b_i`: the uncoupled solve with the contact correction added), and rows of the
 /// *next* step's `b` are formed a node pair at a time once all their neighbours are moved, and go
 /// through the forward sweep at once. The state is read once a step. The pairs multiply on the
-/// union of the two rows' patterns: 1.24 × `nnz(M) + nnz(C)` multiply-adds on the paper track
-/// (the flop counts report `nnz`, the useful work).
+/// union of the two rows' patterns (a pair whose second row is empty, as the first row alone):
+/// 1.17 × `nnz(M) + nnz(C)` multiply-adds on the paper track (the flop counts report `nnz`, the
+/// useful work).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct HistoryOperator {
     /// `nnz(M) + nnz(C)`, the useful multiply-adds of a row of `b` summed over the rows

@@ -145,8 +145,8 @@ pub fn run_monte_carlo(
 /// its own sums (see [`run_monte_carlo`]).
 ///
 /// A block of `block_columns` samples marches as sub-blocks of the width its instruction set
-/// runs fastest ([`crate::simd::SimdPath::march_lanes`]: 16 samples on AVX2, whose registers
-/// spill with rows of 32), one after the other; its sums go on from one sub-block to the next in
+/// runs fastest ([`crate::simd::SimdPath::march_lanes`]: on AVX2, whose registers spill with
+/// rows of 32, a sub-block of 24 samples and one of 8), one after the other; its sums go on from one sub-block to the next in
 /// column order, so they are bitwise those of the block marched at once (tested), on every path.
 /// (A sample that diverges is reported by the first sub-block holding one: its step is the
 /// earliest of that sub-block, not necessarily of the whole block.)
@@ -162,7 +162,7 @@ pub fn run_monte_carlo_blocks(
     run_monte_carlo_in(sys, requests, omegas, amplitudes, settings, width, progress)
 }
 
-/// [`run_monte_carlo_blocks`] with sub-blocks of up to `width` samples (8, 16 or 32, at most
+/// [`run_monte_carlo_blocks`] with sub-blocks of up to `width` samples (8, 16, 24 or 32, at most
 /// `block_columns`).
 fn run_monte_carlo_in(
     sys: &CoupledSystem,

@@ -82,7 +82,7 @@ pub fn run_pem(
     run_pem_in_blocks(sys, requests, omegas, amplitudes, width, progress)
 }
 
-/// [`run_pem`] in blocks of up to `width` columns (8, 16 or 32).
+/// [`run_pem`] in blocks of up to `width` columns (8, 16, 24 or 32).
 fn run_pem_in_blocks(
     sys: &CoupledSystem,
     requests: &[OutputRequest],
@@ -170,8 +170,8 @@ mod tests {
         assert!(res.data.is_empty());
     }
 
-    /// A column's numbers do not depend on the block it is marched in: blocks of 8, 16 and 32
-    /// columns (rows of 1, 2 and 4 lanes, and a last block narrower than the others) give
+    /// A column's numbers do not depend on the block it is marched in: blocks of 8, 16, 24 and
+    /// 32 columns (rows of 1, 2, 3 and 4 lanes, and a last block narrower than the others) give
     /// bitwise the same pseudo responses.
     #[test]
     fn the_block_width_changes_no_number() {

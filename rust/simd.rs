@@ -62,12 +62,15 @@ impl SimdPath {
     }
 
     /// Lanes a row of the march that keep a block fastest on this path (PEM's block width,
-    /// Monte Carlo's sub-block width): the fused pass holds two rows' accumulators in registers,
-    /// which rows of 4 lanes fill on AVX2's 16 vector registers (spilling) but not on AVX-512's
-    /// 32 (`benches/march_cycles.rs` with `NL=2, 4`: on AVX2, rows of 2 lanes march a column
-    /// 1.4x faster than rows of 4; on AVX-512, 4 lanes are fastest). The generic path takes 2 by
-    /// the same count, not measured: AArch64's 32 registers of 128 bits hold as many `f64` as
-    /// AVX2's 16 of 256 (on x86-64 without FMA the path is slow at any width).
+    /// Monte Carlo's sub-block width). The fused pass and the sweeps keep two rows' accumulators
+    /// in registers, plus the two rows' coefficients and the source row being read: rows of 4
+    /// lanes need 8 of AVX-512's 32 vector registers but 16 accumulators of AVX2's 16 (spilling),
+    /// rows of 3 lanes 12 + 2 + 1 of AVX2's 16. On a Zen 3 machine (`benches/march_cycles.rs`
+    /// with `NL=2, 3, 4`) AVX2 marches a column 1.1x faster in rows of 3 lanes than of 2, and
+    /// 1.4x faster in rows of 2 than of 4; on AVX-512, 4 lanes were the fastest of 1, 2 and 4.
+    /// The generic path takes 2 by the register count, not measured: AArch64's 32 registers of
+    /// 128 bits hold as many `f64` as AVX2's 16 of 256 (on x86-64 without FMA the path is slow
+    /// at any width).
     pub fn march_lanes(self) -> usize {
         match self {
             SimdPath::Avx512 => 4,

@@ -125,8 +125,9 @@ impl CoupledSystem {
             ));
         }
         let lanes = crate::scalar::LANES;
-        // the march has compiled kernels for 1, 2 and 4 lanes a row (8 lanes overflow the
-        // registers of the paired sweeps: measured 6x slower a column)
+        // a block of samples or frequencies is 1, 2 or 4 lanes (the march has kernels for 1 to
+        // 4 lanes a row and marches a block in sub-blocks of its path's width; 8 lanes overflow
+        // the registers of the paired sweeps: measured 6x slower a column)
         if ![1, 2, 4].map(|k| k * lanes).contains(&run.block_columns) {
             // not a user setting: the Python side always passes a compiled width
             return Err(CoreError::Internal(format!(
