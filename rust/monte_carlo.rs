@@ -145,9 +145,10 @@ pub fn run_monte_carlo(
 /// its own sums (see [`run_monte_carlo`]).
 ///
 /// A block of `block_columns` samples marches as sub-blocks of the width its instruction set
-/// runs fastest ([`crate::simd::SimdPath::march_lanes`]: on AVX2, whose registers spill with
-/// rows of 32, a sub-block of 24 samples and one of 8), one after the other; its sums go on from one sub-block to the next in
-/// column order, so they are bitwise those of the block marched at once (tested), on every path.
+/// runs fastest, in equal parts ([`crate::simd::sub_block_columns`]: on AVX2, whose registers
+/// spill with rows of 32, two sub-blocks of 16 samples), one after the other; its sums go on
+/// from one sub-block to the next in column order, so they are bitwise those of the block
+/// marched at once (tested), on every path.
 /// (A sample that diverges is reported by the first sub-block holding one: its step is the
 /// earliest of that sub-block, not necessarily of the whole block.)
 pub fn run_monte_carlo_blocks(
@@ -158,7 +159,7 @@ pub fn run_monte_carlo_blocks(
     settings: &McSettings,
     progress: &Progress,
 ) -> Result<Vec<McBlock>> {
-    let width = crate::simd::march_columns(sys.run.block_columns)?;
+    let width = crate::simd::sub_block_columns(sys.run.block_columns)?;
     run_monte_carlo_in(sys, requests, omegas, amplitudes, settings, width, progress)
 }
 

@@ -116,6 +116,24 @@ pub fn march_columns(block_columns: usize) -> Result<usize> {
     Ok(block_columns.min(crate::scalar::LANES * selected()?.march_lanes()))
 }
 
+/// Columns of the equal sub-blocks in which a block of `block_columns` is marched on the
+/// selected path: the widest that divides the block, within [`march_columns`]. A block of 32
+/// marches as 16 + 16 on AVX2, not 24 + 8: a row of one lane costs as much as 0.55 of a row of
+/// three (`march_cycles`: 25.8 and 46.1 ns a row-step on a Zen 3 machine).
+pub fn sub_block_columns(block_columns: usize) -> Result<usize> {
+    Ok(widest_divisor(block_columns, march_columns(block_columns)?))
+}
+
+/// The widest whole number of lanes, at most `widest` columns, that divides `block_columns`.
+fn widest_divisor(block_columns: usize, widest: usize) -> usize {
+    let lanes = crate::scalar::LANES;
+    (1..=widest / lanes)
+        .rev()
+        .map(|l| l * lanes)
+        .find(|w| block_columns.is_multiple_of(*w))
+        .unwrap_or(lanes)
+}
+
 /// The path the march runs on: `PEMTRACK_SIMD` if set, else [`SimdPath::best`]; decided once.
 pub fn selected() -> Result<SimdPath> {
     SELECTED
@@ -141,5 +159,16 @@ mod tests {
         }
         assert!(SimdPath::best().supported());
         assert!(SimdPath::parse("sse9").is_err());
+    }
+
+    #[test]
+    fn a_block_is_cut_into_equal_sub_blocks_of_at_most_the_paths_width() {
+        // AVX2's 24 columns: a block of 32 as 16 + 16, blocks of 16 and 8 whole
+        assert_eq!(widest_divisor(32, 24), 16);
+        assert_eq!(widest_divisor(16, 16), 16);
+        assert_eq!(widest_divisor(8, 8), 8);
+        // AVX-512's 32 and the generic path's 16
+        assert_eq!(widest_divisor(32, 32), 32);
+        assert_eq!(widest_divisor(32, 16), 16);
     }
 }
