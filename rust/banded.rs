@@ -397,8 +397,8 @@ pub struct BandedCholesky {
 /// far rows `i + 2 ..`, newest `i + 1`. Profiles are monotone, so in both directions row `b`'s
 /// reach lies within row `a`'s and the far rows are one contiguous run of the solution.
 ///
-/// A far row whose coefficients are both zero is left out (`row` holds the offsets of the
-/// others in the run, ascending). The profile holds many: the rotations of nodes beyond the
+/// A far row whose coefficients are both zero is left out (`row` holds the others, ascending:
+/// forward as row numbers, backward as offsets from row `i + 2`). The profile holds many: the rotations of nodes beyond the
 /// next one, and the monotone profile's extension of short rows; on the paper track 20 % of
 /// the far entries. Leaving them out changes no number: the entries kept are subtracted in the
 /// same order, and the products left out were zeros.
@@ -412,7 +412,7 @@ struct RowPairs {
 }
 
 impl RowPairs {
-    /// `pair(k)` gives pair `k`'s far rows (offset in the run, coefficients), newest
+    /// `pair(k)` gives pair `k`'s far rows (as stored in `row`, with their coefficients), newest
     /// coefficients and link.
     fn build(
         n_pairs: usize,
@@ -489,8 +489,8 @@ impl BandedCholesky {
     /// Solves `A X = B` in place for `nl · LANES` columns. `x` is row-major: row `i` is
     /// `x[i*nl .. (i+1)*nl]`, each [`Lane`] holding [`LANES`] columns.
     ///
-    /// Widths of 1, 2, 3, 4 and 8 lanes run in place ([`Self::solve_rows`]; the march uses up to 4);
-    /// other widths are solved in groups of those through a contiguous copy.
+    /// Widths of 1, 2, 3, 4 and 8 lanes run in place ([`Self::solve_rows`], which the march calls
+    /// directly); other widths are solved in groups of those through a contiguous copy.
     pub fn solve_lanes(&self, x: &mut [Lane], nl: usize) {
         debug_assert_eq!(x.len(), self.n * nl);
         match nl {
@@ -632,9 +632,11 @@ impl BandedCholesky {
         1.0 / self.inv_diag[i]
     }
 
-    /// Flops of one [`Self::solve_lanes`] call per column (multiply-add = 2 flops).
+    /// Useful flops of one [`Self::solve_lanes`] call per column (multiply-add = 2 flops): the
+    /// factor's non-zeros, not its profile (the sweeps skip most of the profile's zeros).
     pub fn flops_per_column(&self) -> f64 {
-        (2 * 2 * self.lower.len() + 2 * self.n) as f64
+        let nonzeros = self.lower.iter().filter(|&&v| v != 0.0).count();
+        (2 * 2 * nonzeros + 2 * self.n) as f64
     }
 }
 

@@ -421,9 +421,9 @@ mod tests {
         assert_eq!(a.exceed_per_step, b.exceed_per_step);
     }
 
-    /// A block marched as sub-blocks of 8, 16 or 24 samples (AVX2's: 24 and then 8) gives bitwise
-    /// the sums, kept samples and exceedance counts of the block marched at once (blocks of 32
-    /// samples, the last of 8).
+    /// A block marched as sub-blocks of 8, 16 or 24 samples (24 and then 8: unequal parts, as a
+    /// run's last block may march) gives bitwise the sums, kept samples and exceedance counts
+    /// of the block marched at once (blocks of 32 samples, the last of 8).
     #[test]
     fn sub_blocks_give_bitwise_the_blocks_statistics() {
         let mut f = fixture();

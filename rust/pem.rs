@@ -191,8 +191,8 @@ mod tests {
             &paper::run(64),
         )
         .expect("paper system");
-        // one thread: the plain split, [32, 8], [16, 16, 8] and 5 × 8 columns (more threads cut
-        // blocks further, and the layouts could coincide)
+        // one thread: the plain split, [32, 8], [24, 16], [16, 16, 8] and 5 × 8 columns (more
+        // threads cut blocks further, and the layouts could coincide)
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()

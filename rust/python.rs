@@ -627,7 +627,10 @@ fn build_info<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     use crate::simd::SimdPath;
     let d = PyDict::new(py);
     d.set_item("version", env!("CARGO_PKG_VERSION"))?;
-    d.set_item("simd", crate::simd::selected().map_err(to_py)?.name())?;
+    let path = crate::simd::selected().map_err(to_py)?;
+    d.set_item("simd", path.name())?;
+    // the columns of a block the march is fastest with on this path (PEM's block width)
+    d.set_item("march_columns", crate::scalar::LANES * path.march_lanes())?;
     let supported: Vec<&str> = SimdPath::ALL
         .into_iter()
         .filter(|p| p.supported())

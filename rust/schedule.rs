@@ -57,9 +57,10 @@ pub fn column_blocks(n_cols: usize, block_columns: usize) -> Vec<ColumnBlock> {
 /// pieces of one or two lanes that run side by side (two lanes on two threads: 1 + 1; three
 /// lanes: 2 + 1 on two threads, 1 + 1 + 1 on three or more; 25 blocks of 2 lanes on two threads:
 /// 12 each, and the 25th as 1 + 1; 16 blocks of 3 lanes and 2 lanes left: 8 each, and 1 + 1).
-/// Per-row costs do not shrink with the width, so a one-lane block costs about 0.6 of a four-lane one and a two-lane block about 0.7 on AVX-512
-/// (`march_cycles` with `NL=1, 2, 4`), a one-lane block 0.8 of a two-lane one on AVX2: the run
-/// ends sooner although it does a little more work. Otherwise the split is that of
+/// Per-row costs do not shrink with the width, so a one-lane block costs about 0.6 of a
+/// four-lane one and a two-lane block about 0.7 on AVX-512 (`march_cycles` with `NL=1, 2, 4`),
+/// a one-lane block about 0.55 of a three-lane one on AVX2: the run ends sooner although it
+/// does a little more work. Otherwise the split is that of
 /// [`column_blocks`].
 pub fn balanced_column_blocks(
     n_cols: usize,
@@ -242,8 +243,8 @@ mod tests {
 
     #[test]
     fn an_unfinished_round_of_full_blocks_is_cut_too() {
-        // AVX2's PEM blocks of 16 columns: 25 of them for 200 frequencies; on two threads 12
-        // each, and the 25th as two one-lane pieces side by side
+        // the generic path's PEM blocks of 16 columns: 25 of them for 200 frequencies; on two
+        // threads 12 each, and the 25th as two one-lane pieces side by side
         let b = balanced_column_blocks(400, 16, 2);
         assert_eq!(b.len(), 26);
         assert!(b[..24].iter().all(|x| x.nl == 2 && x.count == 16));

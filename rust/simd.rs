@@ -118,8 +118,8 @@ pub fn march_columns(block_columns: usize) -> Result<usize> {
 
 /// Columns of the equal sub-blocks in which a block of `block_columns` is marched on the
 /// selected path: the widest that divides the block, within [`march_columns`]. A block of 32
-/// marches as 16 + 16 on AVX2, not 24 + 8: a row of one lane costs as much as 0.55 of a row of
-/// three (`march_cycles`: 25.8 and 46.1 ns a row-step on a Zen 3 machine).
+/// marches as 16 + 16 on AVX2, not 24 + 8: a row of one lane costs about 0.55 of a row of
+/// three (`march_cycles`: 25.8 against 46.1–47.9 ns a row-step on a Zen 3 machine).
 pub fn sub_block_columns(block_columns: usize) -> Result<usize> {
     Ok(widest_divisor(block_columns, march_columns(block_columns)?))
 }

@@ -75,7 +75,9 @@ def test_pem_through_a_thread_pool_is_bitwise_the_run_here(case, pem_here, tasks
             case, outputs=OUTPUTS, threads=1, executor=ex, tasks=tasks, progress=lambda d, t: calls.append((d, t))
         )
     assert_same_pem(pem_here, r)
-    n_tasks = 3 if tasks is None else 2
+    # one task a block of the march: 16 frequencies on AVX-512, 12 on AVX2, 8 on the generic path
+    block = min(pt.plan(case, OUTPUTS).block_columns, pt.build_info()["march_columns"]) // 2
+    n_tasks = -(-case.analysis.n_freq // block) if tasks is None else 2
     assert calls == [(k, n_tasks) for k in range(1, n_tasks + 1)]
 
 

@@ -45,6 +45,7 @@ def test_build_info_names_the_path_the_version_and_the_threads():
     assert info["version"] == pt.__version__ and info["core_version"] == pt.__version__
     assert info["simd"] in info["simd_supported"] and "generic" in info["simd_supported"]
     assert info["threads"] >= 1 and info["target"]
+    assert info["march_columns"] == {"avx512": 32, "avx2": 24, "generic": 16}[info["simd"]]
     if "PEMTRACK_SIMD" not in os.environ:  # the best path the CPU has
         assert info["simd"] == info["simd_supported"][0]
 

@@ -41,8 +41,10 @@ def build_info() -> dict[str, object]:
     """What runs: ``version`` (of the package and ``core_version`` of the Rust core), ``simd``
     (the instruction-set path of the time march: ``avx512``, ``avx2`` or ``generic``, the best
     the CPU has unless the environment variable ``PEMTRACK_SIMD`` names one), ``simd_supported``
-    (the paths this CPU can run), ``threads`` (worker threads of a run by default: all cores,
-    or ``RAYON_NUM_THREADS``) and ``target`` (the architecture the core is built for)."""
+    (the paths this CPU can run), ``march_columns`` (the columns of a block that path marches
+    fastest: 32 on AVX-512, 24 on AVX2, 16 on the generic path; a PEM block holds half as many
+    frequencies, within ``block_columns``), ``threads`` (worker threads of a run by default: all
+    cores, or ``RAYON_NUM_THREADS``) and ``target`` (the architecture the core is built for)."""
     info = dict(_core_build_info())
     info["core_version"] = info.pop("version")
     return {"version": __version__, **info}

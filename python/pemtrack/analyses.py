@@ -143,7 +143,8 @@ def pem(
     executor : a :class:`concurrent.futures.Executor` to run the frequency blocks on
         (``None``: here).
     tasks : number of tasks the frequencies are split into with an executor (whole blocks of
-        ``block_columns / 2`` frequencies; ``None``: one a block, at most 64).
+        ``min(block_columns, march_columns) / 2`` frequencies, ``march_columns`` of
+        :func:`pemtrack.build_info`; ``None``: one a block, at most 64).
     """
     _check_common(outputs, progress, memory_limit)
     _threads(threads)  # refused before the planning, not after

@@ -1,8 +1,9 @@
 """One run spread over processes or machines through a :class:`concurrent.futures.Executor`.
 
-The unit of work is the core's block: ``block_columns / 2`` frequencies of a PEM run (a
-frequency's cos and sin columns march together) or ``block_columns`` samples of a Monte Carlo
-ensemble. A task is a run of the core on a range of whole blocks; what it ships is the planned
+The unit of work is the core's block: ``min(block_columns, march_columns) / 2`` frequencies of a
+PEM run (a frequency's cos and sin columns march together; ``march_columns`` of
+:func:`pemtrack.build_info`: 16 frequencies on AVX-512, 12 on AVX2) or ``block_columns`` samples
+of a Monte Carlo ensemble. A task is a run of the core on a range of whole blocks; what it ships is the planned
 run (the case and a few arrays, kilobytes) and what it returns is its blocks' results.
 
 Why the results are bitwise those of the run in one process:
@@ -98,7 +99,10 @@ def pem_on(
     """:func:`pemtrack._core.pem` of the whole plan, its frequency blocks run as tasks of
     ``executor``: the same flat array."""
     omega = np.ascontiguousarray(p.omega)
-    ranges = block_ranges(len(omega), p.block_columns // 2, tasks)
+    # tasks of whole march blocks: a task of 16 frequencies would march as 24 + 8 columns on
+    # AVX2, whose one-lane rows cost 0.55 of three-lane ones
+    block = min(p.block_columns, int(_core.build_info()["march_columns"])) // 2
+    ranges = block_ranges(len(omega), block, tasks)
     futures = [
         executor.submit(
             _pem_task,
