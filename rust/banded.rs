@@ -398,9 +398,9 @@ pub struct BandedCholesky {
 /// reach lies within row `a`'s and the far rows are one contiguous run of the solution.
 ///
 /// A far row whose coefficients are both zero is left out (`row` holds the others, ascending:
-/// forward as row numbers, backward as offsets from row `i + 2`). The profile holds many: the rotations of nodes beyond the
-/// next one, and the monotone profile's extension of short rows; on the paper track 20 % of
-/// the far entries. Leaving them out changes no number: the entries kept are subtracted in the
+/// forward as row numbers, backward as offsets from row `i + 2`). The profile holds many: the
+/// rotations of nodes beyond the next one, and the monotone profile's extension of short rows;
+/// on the paper track 20 % of the far entries. Leaving them out changes no number: the entries kept are subtracted in the
 /// same order, and the products left out were zeros.
 #[derive(Clone, Debug, Default)]
 struct RowPairs {

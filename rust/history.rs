@@ -92,6 +92,30 @@ struct RowPairCsr {
 }
 
 impl RowPairCsr {
+    /// `a += row 2k · src`, and with `BOTH` also `b += row 2k + 1 · src` (a compile-time choice,
+    /// so that a lone row's loop has no second row's products with zero).
+    #[inline(always)]
+    fn accumulate<const NL: usize, const BOTH: bool>(
+        &self,
+        k: usize,
+        src: &[Row<NL>],
+        a: &mut Row<NL>,
+        b: &mut Row<NL>,
+    ) {
+        let range = self.start[k]..self.start[k + 1];
+        for (&j, v) in self.col[range.clone()].iter().zip(&self.val[range]) {
+            let s = &src[j as usize];
+            for g in 0..NL {
+                for q in 0..LANES {
+                    a[g][q] = v[0].mul_add(s[g][q], a[g][q]);
+                    if BOTH {
+                        b[g][q] = v[1].mul_add(s[g][q], b[g][q]);
+                    }
+                }
+            }
+        }
+    }
+
     fn new(m: &Csr) -> Self {
         let n = m.start.len() - 1;
         let mut p = RowPairCsr {
@@ -154,27 +178,10 @@ impl HistoryOperator {
         let mut a = [[0.0; LANES]; NL];
         let mut b = [[0.0; LANES]; NL];
         for (mat, src) in [(&self.m_pairs, u), (&self.c_pairs, w)] {
-            let range = mat.start[k]..mat.start[k + 1];
-            let entries = mat.col[range.clone()].iter().zip(&mat.val[range]);
             if mat.lone[k] {
-                for (&j, v) in entries {
-                    let s = &src[j as usize];
-                    for g in 0..NL {
-                        for q in 0..LANES {
-                            a[g][q] = v[0].mul_add(s[g][q], a[g][q]);
-                        }
-                    }
-                }
+                mat.accumulate::<NL, false>(k, src, &mut a, &mut b);
             } else {
-                for (&j, v) in entries {
-                    let s = &src[j as usize];
-                    for g in 0..NL {
-                        for q in 0..LANES {
-                            a[g][q] = v[0].mul_add(s[g][q], a[g][q]);
-                            b[g][q] = v[1].mul_add(s[g][q], b[g][q]);
-                        }
-                    }
-                }
+                mat.accumulate::<NL, true>(k, src, &mut a, &mut b);
             }
         }
         (a, b)

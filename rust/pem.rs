@@ -6,9 +6,9 @@
 //! so blocks of up to `block_columns / 2` frequencies (narrower where the instruction set marches
 //! narrow rows faster, see [`crate::simd::SimdPath::march_lanes`]) march through all steps on
 //! separate threads (what is left after the last whole round of blocks cut so that it does not
-//! run with threads idle, see [`balanced_column_blocks`]); each block writes its own frequencies' slice of the result, so
-//! the numbers do not depend on the thread count or the split, and the result is the only copy
-//! of the responses.
+//! run with threads idle, see [`balanced_column_blocks`]); each block writes its own
+//! frequencies' slice of the result, so the numbers do not depend on the thread count or the
+//! split, and the result is the only copy of the responses.
 
 use crate::block::{BlockState, Recorder};
 use crate::error::{CoreError, Result};

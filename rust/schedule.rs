@@ -16,6 +16,7 @@ pub const MARCH_WIDTHS: [usize; 4] = [1, 2, 3, 4];
 
 /// The narrowest compiled row width that holds `lanes` lanes (at most 4).
 pub fn compiled_width(lanes: usize) -> usize {
+    debug_assert!(lanes <= 4, "no compiled width holds {lanes} lanes");
     MARCH_WIDTHS
         .into_iter()
         .find(|&w| w >= lanes)
@@ -60,8 +61,7 @@ pub fn column_blocks(n_cols: usize, block_columns: usize) -> Vec<ColumnBlock> {
 /// Per-row costs do not shrink with the width, so a one-lane block costs about 0.6 of a
 /// four-lane one and a two-lane block about 0.7 on AVX-512 (`march_cycles` with `NL=1, 2, 4`),
 /// a one-lane block about 0.55 of a three-lane one on AVX2: the run ends sooner although it
-/// does a little more work. Otherwise the split is that of
-/// [`column_blocks`].
+/// does a little more work. Otherwise the split is that of [`column_blocks`].
 pub fn balanced_column_blocks(
     n_cols: usize,
     block_columns: usize,

@@ -526,23 +526,22 @@ impl<'s> Stepper<'s> {
         contacts: &Option<Contacts>,
         lam: &[Lane],
     ) {
-        let nl = st.nl;
         let vm = &self.sys.vehicle_matrices;
         for (j, &wd) in vm.wheel_dofs.iter().enumerate() {
             let m = vm.mass.at(wd, wd);
-            for l in 0..nl {
+            for l in 0..NL {
                 let mut a = ZERO_LANE;
-                axpy(&mut a, -1.0 / m, &lam[j * nl + l]);
-                st.av[wd * nl + l] = a;
+                axpy(&mut a, -1.0 / m, &lam[j * NL + l]);
+                st.av[wd * NL + l] = a;
             }
         }
         if let (Some(c), Some(t)) = (contacts, &self.track) {
             st.at.iter_mut().for_each(|v| *v = ZERO_LANE);
             for (j, pt) in c.points.iter().enumerate() {
                 for (&d, &w) in pt.dofs.iter().zip(&pt.shape) {
-                    for l in 0..nl {
-                        let lj = lam[j * nl + l];
-                        axpy(&mut st.at[d * nl + l], w, &lj);
+                    for l in 0..NL {
+                        let lj = lam[j * NL + l];
+                        axpy(&mut st.at[d * NL + l], w, &lj);
                     }
                 }
             }

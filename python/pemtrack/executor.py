@@ -2,9 +2,10 @@
 
 The unit of work is the core's block: ``min(block_columns, march_columns) / 2`` frequencies of a
 PEM run (a frequency's cos and sin columns march together; ``march_columns`` of
-:func:`pemtrack.build_info`: 16 frequencies on AVX-512, 12 on AVX2) or ``block_columns`` samples
-of a Monte Carlo ensemble. A task is a run of the core on a range of whole blocks; what it ships is the planned
-run (the case and a few arrays, kilobytes) and what it returns is its blocks' results.
+:func:`pemtrack.build_info`: 16 frequencies on AVX-512, 12 on AVX2) or ``block_columns``
+samples of a Monte Carlo ensemble. A task is a run of the core on a range of whole blocks; what
+it ships is the planned run (the case and a few arrays, kilobytes) and what it returns is its
+blocks' results.
 
 Why the results are bitwise those of the run in one process:
 
