@@ -25,9 +25,16 @@ fn main() {
         .next()
         .unwrap_or(40);
     let steps = 256;
+    let n_slabs: Option<usize> = std::env::var("N_SLABS").ok().and_then(|v| v.parse().ok());
     let sys = CoupledSystem::new(
         &paper::vehicle().layout().unwrap(),
-        Some(&paper::track_layout()),
+        Some(&{
+            let mut t = paper::track();
+            if let Some(n) = n_slabs {
+                t.n_slabs = n;
+            }
+            t.layout().expect("track")
+        }),
         &paper::run(steps),
     )
     .expect("paper system");
@@ -35,7 +42,7 @@ fn main() {
         OutputRequest::ContactForce { wheel: 0 },
         OutputRequest::Track {
             layer: "rail".into(),
-            x: 61.875,
+            x: if n_slabs.is_some() { 10.3125 } else { 61.875 },
             quantity: Quantity::Acceleration,
         },
     ];

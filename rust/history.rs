@@ -155,8 +155,13 @@ impl RowPairCsr {
 }
 
 impl HistoryOperator {
-    pub(crate) fn new(mass: &SymBanded<f64>, damping: &SymBanded<f64>) -> Self {
-        let (m, c) = (Csr::from_band(mass), Csr::from_band(damping));
+    /// `b = s_u M ũ + s_w C w̃` with the scales `(s_u, s_w)` of the history pair
+    /// ([`Newmark::history_scales`]) folded into the coefficients.
+    pub(crate) fn new(mass: &SymBanded<f64>, damping: &SymBanded<f64>, nm: &Newmark) -> Self {
+        let (su, sw) = nm.history_scales();
+        let (mut m, mut c) = (Csr::from_band(mass), Csr::from_band(damping));
+        m.val.iter_mut().for_each(|v| *v *= su);
+        c.val.iter_mut().for_each(|v| *v *= sw);
         let reach = m.reach().max(c.reach());
         let (m_pairs, c_pairs) = (RowPairCsr::new(&m), RowPairCsr::new(&c));
         HistoryOperator {

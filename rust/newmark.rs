@@ -7,12 +7,15 @@
 //!
 //! ## History form
 //! The track marches the history vectors `u = a0 x + a2 v + a`, `w = a1 x + v` instead of
-//! `(x, v, a)`: substituting the update above gives `w_{n+1} = 2 a1 x_{n+1} − w_n` and
-//! `u_{n+1} = 4 a0 x_{n+1} − 2 a1 w_n − u_n` (using `a0 = a1²`, `a2 = 2 a1`), so two vectors
-//! are the whole state, and `b = M u + C w` reads them directly. Displacement, velocity and
-//! acceleration are formed only at the DOFs an output reads: `x_{n+1}` is the solve's result,
-//! `v_{n+1} = w_{n+1} − a1 x_{n+1}`, `a_{n+1} = a0 x_{n+1} − u_n`. A step moves three track
-//! vectors through the cache instead of four and a ring.
+//! `(x, v, a)`, scaled to `ũ = u / (4 a0)`, `w̃ = w / (2 a1)`: substituting the update above
+//! gives `w̃_{n+1} = x_{n+1} − w̃_n` and `ũ_{n+1} = w̃_{n+1} − ũ_n` (using `a0 = a1²`,
+//! `a2 = 2 a1`), so two vectors are the whole state, their update is two subtractions a DOF
+//! (on x86 they run beside the multiply–adds, on the adder pipes of Zen, not on the FMA ones),
+//! and `b = (4 a0 M) ũ + (2 a1 C) w̃` reads them directly, the scales folded into the matrices.
+//! Displacement, velocity and acceleration are formed only at the DOFs an output reads:
+//! `x_{n+1}` is the solve's result, `v_{n+1} = a1 (2 w̃_{n+1} − x_{n+1})`,
+//! `a_{n+1} = a0 (x_{n+1} − 4 ũ_n)`. A step moves three track vectors through the cache instead
+//! of four and a ring.
 //!
 //! The matrices and the coupled step that use these formulas are in [`crate::history`] and
 //! [`crate::stepper`].
@@ -48,30 +51,38 @@ impl Newmark {
         [self.a0 * m + self.a1 * c, self.a2 * m + c, m]
     }
 
-    /// The history pair `(u, w) = (a0 x + a2 v + a, a1 x + v)` of a state.
+    /// The scaled history pair `(ũ, w̃) = ((a0 x + a2 v + a) / (4 a0), (a1 x + v) / (2 a1))
+    /// = (x/4 + Δt v/4 + Δt² a/16, x/2 + Δt v/4)` of a state.
     #[inline(always)]
     pub fn history_of_state(&self, x: f64, v: f64, a: f64) -> (f64, f64) {
+        let (quarter_dt, dt2_16) = (0.25 * self.dt, self.dt * self.dt / 16.0);
         (
-            self.a0.mul_add(x, self.a2.mul_add(v, a)),
-            self.a1.mul_add(x, v),
+            0.25f64.mul_add(x, quarter_dt.mul_add(v, dt2_16 * a)),
+            0.5f64.mul_add(x, quarter_dt * v),
         )
     }
 
-    /// The history pair of the next step from the new displacement `xn` and the current pair:
-    /// `(4 a0 xn − 2 a1 w − u, 2 a1 xn − w)`.
+    /// The scales `(4 a0, 2 a1)` of the history pair: `b = 4 a0 M ũ + 2 a1 C w̃`.
+    pub fn history_scales(&self) -> (f64, f64) {
+        (4.0 * self.a0, 2.0 * self.a1)
+    }
+
+    /// The scaled history pair of the next step from the new displacement `xn` and the current
+    /// pair: `w̃' = xn − w̃`, `ũ' = w̃' − ũ`.
     #[inline(always)]
     pub fn advance_history(&self, xn: f64, u: f64, w: f64) -> (f64, f64) {
-        (
-            (4.0 * self.a0).mul_add(xn, (-2.0 * self.a1).mul_add(w, -u)),
-            (2.0 * self.a1).mul_add(xn, -w),
-        )
+        let w_new = xn - w;
+        (w_new - u, w_new)
     }
 
-    /// Velocity and acceleration at the new displacement `xn` from the new `w` and the old `u`:
-    /// `(w_new − a1 xn, a0 xn − u_old)`.
+    /// Velocity and acceleration at the new displacement `xn` from the new `w̃` and the old `ũ`:
+    /// `(a1 (2 w̃_new − xn), a0 (xn − 4 ũ_old))`.
     #[inline(always)]
     pub fn rates_of_history(&self, xn: f64, u_old: f64, w_new: f64) -> (f64, f64) {
-        ((-self.a1).mul_add(xn, w_new), self.a0.mul_add(xn, -u_old))
+        (
+            self.a1 * 2.0f64.mul_add(w_new, -xn),
+            self.a0 * (-4.0f64).mul_add(u_old, xn),
+        )
     }
 
     /// Moves the state to the new displacement `xn`:
@@ -158,8 +169,9 @@ mod tests {
         for s in 1..=2000 {
             let xn = (force(s) + p * x[0][0] + q * v[0][0] + mm * a[0][0]) / a_eff;
             nm.advance(&mut x, &mut v, &mut a, &[[xn; LANES]]);
-            // the same step in history form: b = m u + c w
-            let xh = (force(s) + m * u + c * w) / a_eff;
+            // the same step in history form: b = 4 a0 m ũ + 2 a1 c w̃
+            let (su, sw) = nm.history_scales();
+            let xh = (force(s) + su * m * u + sw * c * w) / a_eff;
             let u_old = u;
             (u, w) = nm.advance_history(xh, u, w);
             let (vh, ah) = nm.rates_of_history(xh, u_old, w);
