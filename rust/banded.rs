@@ -254,7 +254,7 @@ impl BandedLdlt<f64> {
             upper.extend((j + 1..=last[j]).map(|i| self.l_at(i, j) * sqrt_d[j]));
         }
         upper_start.push(upper.len());
-        let inv_diag = sqrt_d.iter().map(|s| 1.0 / s).collect();
+        let inv_diag: Vec<f64> = sqrt_d.iter().map(|s| 1.0 / s).collect();
         // R(i, j), j < i, zero outside the profile
         let r_at = |i: usize, j: usize| {
             let run = &lower[lower_start[i]..lower_start[i + 1]];
@@ -263,32 +263,46 @@ impl BandedLdlt<f64> {
                 .copied()
                 .unwrap_or(0.0)
         };
+        // the scaled sweeps' coefficients (see `BandedCholesky`): forward, of ŷ_j in ŷ_i;
+        // backward, of x_j in x_i
+        let d = &inv_diag;
+        let fwd = |i: usize, j: usize| d[i] * d[i] * r_at(i, j) * sqrt_d[j];
+        let bwd = |i: usize, j: usize| d[i] * r_at(j, i);
         let forward_pairs = RowPairs::build(n / 2, |k| {
             let (a, b) = (2 * k, 2 * k + 1);
             // offsets from row 0
             let far: Vec<_> = (first[a]..a.saturating_sub(1))
-                .map(|j| (j, [r_at(a, j), r_at(b, j)]))
+                .map(|j| (j, [fwd(a, j), fwd(b, j)]))
                 .collect();
             let newest = if a > 0 {
-                [r_at(a, a - 1), r_at(b, a - 1)]
+                [fwd(a, a - 1), fwd(b, a - 1)]
             } else {
                 [0.0; 2]
             };
-            (far, newest, r_at(b, a))
+            (far, newest, fwd(b, a))
         });
         let backward_pairs = RowPairs::build(n / 2, |k| {
             let (a, b) = (n - 1 - 2 * k, n - 2 - 2 * k);
             // offsets from row a + 2
             let far: Vec<_> = (a + 2..=last[a].max(a + 1))
-                .map(|j| (j - (a + 2), [r_at(j, a), r_at(j, b)]))
+                .map(|j| (j - (a + 2), [bwd(a, j), bwd(b, j)]))
                 .collect();
             let newest = if a + 1 < n {
-                [r_at(a + 1, a), r_at(a + 1, b)]
+                [bwd(a, a + 1), bwd(b, a + 1)]
             } else {
                 [0.0; 2]
             };
-            (far, newest, r_at(a, b))
+            (far, newest, bwd(b, a))
         });
+        // with n odd, the forward sweep's last row and the backward sweep's row 0 are single
+        let odd_forward = match n % 2 {
+            1 => (first[n - 1]..n - 1).map(|j| fwd(n - 1, j)).collect(),
+            _ => Vec::new(),
+        };
+        let odd_backward = match n % 2 {
+            1 => (1..=last[0]).map(|j| bwd(0, j)).collect(),
+            _ => Vec::new(),
+        };
         Ok(BandedCholesky {
             n,
             first,
@@ -299,6 +313,8 @@ impl BandedLdlt<f64> {
             inv_diag,
             forward_pairs,
             backward_pairs,
+            odd_forward,
+            odd_backward,
         })
     }
 }
@@ -358,19 +374,16 @@ fn subtract_rows<const NL: usize>(
     }
 }
 
-/// `dst = s · acc`, lane by lane (explicit loops keep `acc` in registers).
-#[inline(always)]
-fn scale_into<const NL: usize>(dst: &mut [Lane; NL], acc: &[Lane; NL], s: f64) {
-    for g in 0..NL {
-        for q in 0..LANES {
-            dst[g][q] = acc[g][q] * s;
-        }
-    }
-}
-
 /// `A = R Rᵀ` in the layout of the lane solver: row `i` of `R` left of the diagonal (from
 /// column `first[i]`), the column of `R` below the diagonal as a row (so both sweeps read
-/// memory forwards), and `1 / R[i][i]`.
+/// memory forwards), and `d_i = 1 / R[i][i]`, for the single-column solves; and the
+/// coefficients of the multi-column sweeps, in scaled form.
+///
+/// The scaled sweeps have no multiplication by the diagonal: with `D = diag(d)`, the forward
+/// sweep solves for `ŷ = D y` (where `R y = b`) from `b̂ = D² b`,
+/// `ŷ_i = b̂_i − Σ_j (d_i² R_ij / d_j) ŷ_j`, and the backward sweep for `x` from `ŷ`,
+/// `x_i = ŷ_i − Σ_j (d_i R_ji) x_j`. A caller that forms `b` can form `b̂` at no cost (the
+/// track history folds `D²` into its rows); [`BandedCholesky::solve_rows`] scales `b` itself.
 #[derive(Clone, Debug)]
 pub struct BandedCholesky {
     n: usize,
@@ -382,6 +395,10 @@ pub struct BandedCholesky {
     inv_diag: Vec<f64>,
     forward_pairs: RowPairs,
     backward_pairs: RowPairs,
+    /// with `n` odd: the scaled forward coefficients of row `n − 1` (from column `first[n − 1]`)
+    odd_forward: Vec<f64>,
+    /// with `n` odd: the scaled backward coefficients of row 0 (from column 1)
+    odd_backward: Vec<f64>,
 }
 
 /// Sweep rows in pairs, so that each solved row is loaded once for two rows.
@@ -433,8 +450,9 @@ impl RowPairs {
         p
     }
 
-    /// Solves pair `k` in place: `a ← (a − Σ c_a x_j) d_a`, then
-    /// `b ← (b − Σ c_b x_j − link · a) d_b`, over the far rows (`far_rows[row[..]]`) and `newest`.
+    /// Solves pair `k` in place: `a ← a − Σ c_a x_j`, then `b ← b − Σ c_b x_j − link · a`, over
+    /// the far rows (`far_rows[row[..]]`) and `newest`: multiply-adds only, the diagonal being in
+    /// the coefficients (see [`BandedCholesky`]).
     #[inline(always)]
     fn solve<const NL: usize>(
         &self,
@@ -442,7 +460,6 @@ impl RowPairs {
         rows: (&mut [Lane; NL], &mut [Lane; NL]),
         far_rows: &[[Lane; NL]],
         newest: Option<&[Lane; NL]>,
-        inv_diag: (f64, f64),
     ) {
         let (mut a, mut b) = (*rows.0, *rows.1);
         let range = self.start[k]..self.start[k + 1];
@@ -455,8 +472,7 @@ impl RowPairs {
         let link = -self.link[k];
         for g in 0..NL {
             for q in 0..LANES {
-                a[g][q] *= inv_diag.0;
-                b[g][q] = link.mul_add(a[g][q], b[g][q]) * inv_diag.1;
+                b[g][q] = link.mul_add(a[g][q], b[g][q]);
             }
         }
         (*rows.0, *rows.1) = (a, b);
@@ -525,45 +541,57 @@ impl BandedCholesky {
     /// the loop runs at the load/FMA throughput.
     #[inline(always)]
     pub fn solve_rows<const NL: usize>(&self, x: &mut [[Lane; NL]]) {
+        for (i, row) in x.iter_mut().enumerate() {
+            let s = self.forward_input_scale(i);
+            for lane in row.iter_mut() {
+                lane.iter_mut().for_each(|v| *v *= s);
+            }
+        }
         for k in 0..self.n / 2 {
             self.forward_pair::<NL>(k, x);
         }
         if self.n % 2 == 1 {
-            self.forward_row::<NL>(self.n - 1, x);
+            self.forward_odd_row::<NL>(x);
         }
         self.backward_rows::<NL>(x);
     }
 
-    /// Row `i` of the forward sweep `R y = b`, in place: rows `< i` of `x` must hold `y` already,
-    /// row `i` holds `b_i`. Lets a caller that produces `b` row by row sweep as it goes.
-    #[inline(always)]
-    pub fn forward_row<const NL: usize>(&self, i: usize, x: &mut [[Lane; NL]]) {
-        let r = &self.lower[self.lower_start[i]..self.lower_start[i + 1]];
-        let (done, rest) = x.split_at_mut(i);
-        let mut acc: [Lane; NL] = std::array::from_fn(|g| rest[0][g]);
-        subtract_rows::<NL>(&mut acc, r, &done[self.first[i]..], Newest::Last);
-        scale_into(&mut rest[0], &acc, self.inv_diag[i]);
+    /// `d_i²`: the scaled forward sweep takes row `i` of the right-hand side times this (see
+    /// [`BandedCholesky`]).
+    #[inline]
+    pub fn forward_input_scale(&self, i: usize) -> f64 {
+        self.inv_diag[i] * self.inv_diag[i]
     }
 
-    /// Forward rows `2k` and `2k + 1` as a pair (see [`RowPairs`]): rows `< 2k` of `x` must
-    /// hold `y` already. Lets a caller that produces `b` row by row sweep as it goes.
+    /// With `n` odd, the last row of the scaled forward sweep, in place: rows `< n − 1` of `x`
+    /// must hold `ŷ` already, row `n − 1` holds `b̂`.
     #[inline(always)]
-    pub fn forward_pair<const NL: usize>(&self, k: usize, x: &mut [[Lane; NL]]) {
-        let (a, b) = (2 * k, 2 * k + 1);
-        let (done, rest) = x.split_at_mut(a);
-        let (ra, rb) = rest.split_at_mut(1);
-        // the far rows' offsets count from row 0
-        self.forward_pairs.solve::<NL>(
-            k,
-            (&mut ra[0], &mut rb[0]),
-            done,
-            done.last(),
-            (self.inv_diag[a], self.inv_diag[b]),
+    pub fn forward_odd_row<const NL: usize>(&self, x: &mut [[Lane; NL]]) {
+        let i = self.n - 1;
+        let (done, rest) = x.split_at_mut(i);
+        subtract_rows::<NL>(
+            &mut rest[0],
+            &self.odd_forward,
+            &done[self.first[i]..],
+            Newest::Last,
         );
     }
 
-    /// The backward sweep `Rᵀ x = y`, in place (after all forward rows), two rows at a time
-    /// (see [`RowPairs`]); with `n` odd, row 0 comes last on its own.
+    /// Forward rows `2k` and `2k + 1` of the scaled sweep as a pair (see [`RowPairs`]): rows
+    /// `< 2k` of `x` must hold `ŷ` already, rows `2k, 2k + 1` hold `b̂`. Lets a caller that
+    /// produces `b̂` row by row sweep as it goes.
+    #[inline(always)]
+    pub fn forward_pair<const NL: usize>(&self, k: usize, x: &mut [[Lane; NL]]) {
+        let a = 2 * k;
+        let (done, rest) = x.split_at_mut(a);
+        let (ra, rb) = rest.split_at_mut(1);
+        // the far rows' offsets count from row 0
+        self.forward_pairs
+            .solve::<NL>(k, (&mut ra[0], &mut rb[0]), done, done.last());
+    }
+
+    /// The scaled backward sweep, `x` from `ŷ` in place (after all forward rows), two rows at a
+    /// time (see [`RowPairs`]); with `n` odd, row 0 comes last on its own.
     #[inline(always)]
     pub fn backward_rows<const NL: usize>(&self, x: &mut [[Lane; NL]]) {
         let n = self.n;
@@ -572,20 +600,13 @@ impl BandedCholesky {
             let (head, tail) = x.split_at_mut(a + 1);
             let (hb, ha) = head.split_at_mut(a);
             let far = tail.get(1..).unwrap_or(&[]);
-            self.backward_pairs.solve::<NL>(
-                k,
-                (&mut ha[0], &mut hb[b]),
-                far,
-                tail.first(),
-                (self.inv_diag[a], self.inv_diag[b]),
-            );
+            self.backward_pairs
+                .solve::<NL>(k, (&mut ha[0], &mut hb[b]), far, tail.first());
         }
         if n % 2 == 1 {
-            let u = &self.upper[self.upper_start[0]..self.upper_start[1]];
+            let u = &self.odd_backward;
             let (head, tail) = x.split_at_mut(1);
-            let mut acc: [Lane; NL] = head[0];
-            subtract_rows::<NL>(&mut acc, u, &tail[..u.len()], Newest::First);
-            scale_into(&mut head[0], &acc, self.inv_diag[0]);
+            subtract_rows::<NL>(&mut head[0], u, &tail[..u.len()], Newest::First);
         }
     }
 

@@ -155,13 +155,25 @@ impl RowPairCsr {
 }
 
 impl HistoryOperator {
-    /// `b = s_u M ũ + s_w C w̃` with the scales `(s_u, s_w)` of the history pair
-    /// ([`Newmark::history_scales`]) folded into the coefficients.
-    pub(crate) fn new(mass: &SymBanded<f64>, damping: &SymBanded<f64>, nm: &Newmark) -> Self {
+    /// `b̂ = D² (s_u M ũ + s_w C w̃)`: the scales `(s_u, s_w)` of the history pair
+    /// ([`Newmark::history_scales`]) and the input scale `D²` of `factor`'s forward sweep
+    /// ([`BandedCholesky::forward_input_scale`]) folded into the coefficients.
+    pub(crate) fn new(
+        mass: &SymBanded<f64>,
+        damping: &SymBanded<f64>,
+        nm: &Newmark,
+        factor: &BandedCholesky,
+    ) -> Self {
         let (su, sw) = nm.history_scales();
         let (mut m, mut c) = (Csr::from_band(mass), Csr::from_band(damping));
-        m.val.iter_mut().for_each(|v| *v *= su);
-        c.val.iter_mut().for_each(|v| *v *= sw);
+        for (mat, s) in [(&mut m, su), (&mut c, sw)] {
+            for i in 0..mat.start.len() - 1 {
+                let row_scale = s * factor.forward_input_scale(i);
+                mat.val[mat.start[i]..mat.start[i + 1]]
+                    .iter_mut()
+                    .for_each(|v| *v *= row_scale);
+            }
+        }
         let reach = m.reach().max(c.reach());
         let (m_pairs, c_pairs) = (RowPairCsr::new(&m), RowPairCsr::new(&c));
         HistoryOperator {
@@ -231,7 +243,7 @@ impl HistoryOperator {
             }
         }
         if n % 2 == 1 {
-            factor.forward_row::<NL>(n - 1, b);
+            factor.forward_odd_row::<NL>(b);
         }
     }
 }

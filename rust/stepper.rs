@@ -191,7 +191,7 @@ impl TrackOperators {
             .factor_ldlt("track effective stiffness")?
             .to_cholesky("track effective stiffness")?;
         let mass_factor = mass.factor_ldlt("track mass")?.to_cholesky("track mass")?;
-        let history = HistoryOperator::new(&track.mass, &track.damping, nm);
+        let history = HistoryOperator::new(&track.mass, &track.damping, nm, &factor);
         progress.check()?;
         let influence = RailInfluence::new(
             &factor,
