@@ -457,11 +457,11 @@ impl RowPairs {
     fn solve<const NL: usize>(
         &self,
         k: usize,
-        rows: (&mut [Lane; NL], &mut [Lane; NL]),
+        rows: ([Lane; NL], [Lane; NL]),
         far_rows: &[[Lane; NL]],
         newest: Option<&[Lane; NL]>,
-    ) {
-        let (mut a, mut b) = (*rows.0, *rows.1);
+    ) -> ([Lane; NL], [Lane; NL]) {
+        let (mut a, mut b) = rows;
         let range = self.start[k]..self.start[k + 1];
         for (c, &j) in self.far[range.clone()].iter().zip(&self.row[range]) {
             eliminate_pair(c, &far_rows[j as usize], &mut a, &mut b);
@@ -475,7 +475,7 @@ impl RowPairs {
                 b[g][q] = link.mul_add(a[g][q], b[g][q]);
             }
         }
-        (*rows.0, *rows.1) = (a, b);
+        (a, b)
     }
 }
 
@@ -548,7 +548,7 @@ impl BandedCholesky {
             }
         }
         for k in 0..self.n / 2 {
-            self.forward_pair::<NL>(k, x);
+            self.forward_pair::<NL>(k, (x[2 * k], x[2 * k + 1]), x);
         }
         if self.n % 2 == 1 {
             self.forward_odd_row::<NL>(x);
@@ -577,17 +577,20 @@ impl BandedCholesky {
         );
     }
 
-    /// Forward rows `2k` and `2k + 1` of the scaled sweep as a pair (see [`RowPairs`]): rows
-    /// `< 2k` of `x` must hold `ŷ` already, rows `2k, 2k + 1` hold `b̂`. Lets a caller that
-    /// produces `b̂` row by row sweep as it goes.
+    /// Forward rows `2k` and `2k + 1` of the scaled sweep as a pair (see [`RowPairs`]), from
+    /// their `b̂` rows (`rows`) into `x`: rows `< 2k` of `x` must hold `ŷ` already. Lets a caller
+    /// that produces `b̂` row by row sweep as it goes, without storing it first.
     #[inline(always)]
-    pub fn forward_pair<const NL: usize>(&self, k: usize, x: &mut [[Lane; NL]]) {
+    pub fn forward_pair<const NL: usize>(
+        &self,
+        k: usize,
+        rows: ([Lane; NL], [Lane; NL]),
+        x: &mut [[Lane; NL]],
+    ) {
         let a = 2 * k;
         let (done, rest) = x.split_at_mut(a);
-        let (ra, rb) = rest.split_at_mut(1);
         // the far rows' offsets count from row 0
-        self.forward_pairs
-            .solve::<NL>(k, (&mut ra[0], &mut rb[0]), done, done.last());
+        (rest[0], rest[1]) = self.forward_pairs.solve::<NL>(k, rows, done, done.last());
     }
 
     /// The scaled backward sweep, `x` from `ŷ` in place (after all forward rows), two rows at a
@@ -600,8 +603,9 @@ impl BandedCholesky {
             let (head, tail) = x.split_at_mut(a + 1);
             let (hb, ha) = head.split_at_mut(a);
             let far = tail.get(1..).unwrap_or(&[]);
-            self.backward_pairs
-                .solve::<NL>(k, (&mut ha[0], &mut hb[b]), far, tail.first());
+            (ha[0], hb[b]) = self
+                .backward_pairs
+                .solve::<NL>(k, (ha[0], hb[b]), far, tail.first());
         }
         if n % 2 == 1 {
             let u = &self.odd_backward;

@@ -235,8 +235,7 @@ impl HistoryOperator {
                 let r = i - self.reach;
                 // rows are formed and go through the forward sweep in pairs (2k, 2k + 1)
                 if r % 2 == 1 {
-                    (b[r - 1], b[r]) = self.row_pair::<NL>(r / 2, u, w);
-                    factor.forward_pair::<NL>(r / 2, b);
+                    factor.forward_pair::<NL>(r / 2, self.row_pair::<NL>(r / 2, u, w), b);
                 } else if r == n - 1 {
                     b[r] = self.row_pair::<NL>(r / 2, u, w).0;
                 }

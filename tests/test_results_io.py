@@ -28,6 +28,8 @@ pytestmark = pytest.mark.filterwarnings("ignore:German")
 
 #: float32 rounding of the stored PSD: at most 2^-24 relative
 F32 = 2.0**-24
+#: results of a run against the same run by another build of the kernel, relative to the peak
+ROUND_OFF = 1e-8
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -322,7 +324,9 @@ def test_a_file_the_library_hangs_or_crashes_on_is_refused(pem_file, monkeypatch
 
 def test_files_of_layout_2_still_load():
     # written by the previous layout (no frequency_weight, no case.analysis.quadrature): the same
-    # numbers as this version's runs of the case they hold
+    # numbers as this version's runs of the case they hold. Not bitwise: a kernel that sums in
+    # another order changes every result at round-off, which the car body acceleration (recovered
+    # from displacement differences, so amplified by 1/(ω Δt)²) shows at about 1e-9 of its peak
     data = os.path.join(os.path.dirname(__file__), "data")
     pem = pt.load_result(os.path.join(data, "layout2_pem.nc"))
     mc = pt.load_result(os.path.join(data, "layout2_mc.nc"))
@@ -331,12 +335,16 @@ def test_files_of_layout_2_still_load():
         warnings.simplefilter("ignore")
         now = pt.pem(pem.case, outputs=pem.outputs)
         again = pt.monte_carlo(mc.case, mc.n_samples, seed=mc.seed, outputs=mc.outputs, keep=mc.kept)
+
+    def same(stored, fresh):
+        np.testing.assert_allclose(fresh, stored, rtol=0, atol=ROUND_OFF * np.max(np.abs(stored)))
+
     for name in pem.outputs:
         np.testing.assert_allclose(pem.psd(name), now.psd(name), rtol=F32, atol=0)
-        np.testing.assert_array_equal(pem.sd(name), now.sd(name))
+        same(pem.sd(name), now.sd(name))
     for name in mc.outputs:
-        np.testing.assert_array_equal(mc.sd(name), again.sd(name))
-    np.testing.assert_array_equal(mc.samples("wheel_rail_force_1"), again.samples("wheel_rail_force_1"))
+        same(mc.sd(name), again.sd(name))
+    same(mc.samples("wheel_rail_force_1"), again.samples("wheel_rail_force_1"))
 
 
 def test_another_layout_version_is_refused(tmp_path, pem_file):
