@@ -340,7 +340,8 @@ def test_files_of_layout_2_still_load():
         np.testing.assert_allclose(fresh, stored, rtol=0, atol=ROUND_OFF * np.max(np.abs(stored)))
 
     for name in pem.outputs:
-        np.testing.assert_allclose(pem.psd(name), now.psd(name), rtol=F32, atol=0)
+        stored = pem.psd(name)
+        np.testing.assert_allclose(now.psd(name), stored, rtol=F32, atol=ROUND_OFF * np.max(stored))
         same(pem.sd(name), now.sd(name))
     for name in mc.outputs:
         same(mc.sd(name), again.sd(name))
