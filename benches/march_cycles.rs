@@ -1,8 +1,10 @@
 //! Fixed work for A/B comparisons of the kernel: one block of the paper track (`NL=` lanes of 8
 //! columns from the environment; default 4, i.e. 32 columns) marched `REPS` times through 256
-//! steps (`cargo bench --bench march_cycles -- REPS`). Prints the median and the
-//! fastest march in ns a row-step (one track DOF, one step, all the block's columns): other load
-//! on a shared machine only ever adds time, so the fastest march is the kernel's own speed. Under
+//! steps (`cargo bench --bench march_cycles -- REPS`); `N_SLABS=` sets the track's slab count
+//! (20, the paper's, by default), e.g. to see whether the state's size in the cache matters.
+//! Prints the median and the fastest march in ns a row-step (one track DOF, one step, all the
+//! block's columns): other load on a shared machine only ever adds time, so the fastest march is
+//! the kernel's own speed. Under
 //! `perf stat -e cycles:u,instructions:u` (where the machine has counters) the printed work
 //! divides the counts.
 
