@@ -147,6 +147,37 @@ def test_the_sd_axes_start_at_zero_and_say_the_variation(runs):
     assert "range ±" in ax.get_title()
 
 
+def test_each_sd_title_gives_its_numbers_in_the_unit_of_its_axis(runs):
+    fig = plotting.base_case_figure(runs[0])
+    panels = [a for a in fig.axes if a.get_ylabel().startswith("SD [")]
+    assert len(panels) == len(runs[0].outputs)
+    for ax in panels:
+        unit = ax.get_ylabel()[len("SD [") : -1]
+        said = ax.get_title().split("\n")[1]
+        if "zero" not in said:
+            assert "window mean " in said and said.split(",")[0].endswith(f" {unit}"), (said, unit)
+
+
+def test_a_window_mean_below_the_axis_prefix_is_given_in_the_axis_unit():
+    # a track output whose window mean (0.8 µm) has a smaller prefix than its peak (2 µm)
+    import matplotlib.pyplot as plt
+
+    class Peaked:
+        window = slice(None)
+
+        def sd(self, name):
+            return np.array([0.2e-6, 0.2e-6, 2.0e-6, 0.8e-6])
+
+        def unit(self, name):
+            return "m"
+
+    fig, ax = plt.subplots()
+    scale = plotting._sd_axis(ax, [Peaked().sd("x")], "m")
+    assert ax.get_ylabel() == "SD [µm]"
+    assert plotting._variation(Peaked(), "x", scale) == "window mean 0.8 µm, peak 2 µm"
+    plt.close(fig)
+
+
 def test_the_spectra_example(tmp_path):
     import importlib.util
     import pathlib

@@ -232,23 +232,25 @@ def psd_figure(
     return _save(fig, path)
 
 
-def _sd_axis(ax: Any, curves: Sequence[np.ndarray], unit: str) -> float:
+def _sd_axis(ax: Any, curves: Sequence[np.ndarray], unit: str) -> tuple[float, str]:
     """Sets the SD axis from zero to above the largest curve, with a prefixed unit; returns the
-    factor the values are divided by."""
+    factor the values are divided by and the prefixed unit."""
     peak = max(float(np.max(c)) for c in curves)
     factor, shown = scaled_unit(peak, unit)
     ax.set_ylim(0, 1.15 * peak / factor if peak > 0 else 1.0)
     ax.set_ylabel(f"SD [{shown}]", fontsize=8)
     _plain(ax)
-    return factor
+    return factor, shown
 
 
-def _variation(res: PemResult | MonteCarloResult, name: str) -> str:
+def _variation(res: PemResult | MonteCarloResult, name: str, scale: tuple[float, str]) -> str:
+    """The SD's window mean and its peak or relative range, in the unit of its axis (`scale`:
+    the factor the values are divided by and the prefixed unit)."""
     sd = res.sd(name)[res.window]
     mean = float(sd.mean())
     if not mean > 0:
         return "zero in the window"
-    factor, unit = scaled_unit(mean, res.unit(name))
+    factor, unit = scale
     if sd.max() > 1.2 * sd.min():  # a track output, peaked as the wheels pass
         return f"window mean {mean / factor:.4g} {unit}, peak {sd.max() / factor:.4g} {unit}"
     return f"window mean {mean / factor:.4g} {unit}, range ±{50 * (sd.max() - sd.min()) / mean:.2g} %"
@@ -272,7 +274,7 @@ def sd_curves(
         axes = axes[:, 0]
     ref = results[-1]
     for ax, name in zip(axes, names, strict=False):
-        factor = _sd_axis(ax, [r.sd(name) for r in results], results[0].unit(name))
+        factor, _ = _sd_axis(ax, [r.sd(name) for r in results], results[0].unit(name))
         for r, lab in zip(results, labels, strict=False):
             (line,) = ax.plot(r.position, r.sd(name) / factor, label=lab, lw=1.0)
             if band and isinstance(r, MonteCarloResult) and isinstance(ref, PemResult):
@@ -553,10 +555,10 @@ def base_case_figure(res: PemResult, path: str | os.PathLike[str] | None = None)
     for i, name in enumerate(names):
         a = fig.add_subplot(gs[1 + i // 3, i % 3], sharex=first_sd)
         first_sd = a if first_sd is None else first_sd
-        factor = _sd_axis(a, [res.sd(name)], res.unit(name))
-        a.plot(res.position, res.sd(name) / factor, lw=0.8)
+        scale = _sd_axis(a, [res.sd(name)], res.unit(name))
+        a.plot(res.position, res.sd(name) / scale[0], lw=0.8)
         a.axvspan(lo, hi, color="0.92", zorder=0)
-        a.set_title(f"{_title(res, name)}\n{_variation(res, name)}", fontsize=7)
+        a.set_title(f"{_title(res, name)}\n{_variation(res, name, scale)}", fontsize=7)
         a.tick_params(labelsize=6)
         a.yaxis.label.set_fontsize(7)
         if i // 3 == rows - 1 or i + 3 >= len(names):
