@@ -4,6 +4,7 @@ renderer: no two texts overlap, every axis is labelled, with a unit in brackets.
 from __future__ import annotations
 
 import itertools
+import os
 
 import numpy as np
 import pytest
@@ -111,6 +112,25 @@ def test_the_monte_carlo_comparison_shows_the_sampling_band(runs):
     assert band.max() == pytest.approx(sd.max() * (1 + k), rel=1e-9)
     assert band.min() == pytest.approx(sd.min() * (1 - k), rel=1e-9)
     assert ax.get_ylim()[0] == 0
+
+
+def test_a_trains_further_car_has_its_own_comfort_and_safety_figure(tmp_path):
+    train = pt.Train.of(pt.Vehicle(), 2, 5.0)
+    case = reduced_case(n_slabs=36, n_freq=6, f_max=30.0).replace("analysis.observation_points", (150.0,))
+    res = pt.pem(case.replace("vehicle", train))
+    fig = plotting.comfort_safety_figure(res, car=2)
+    check_figure(fig)
+    left, middle, right = fig.axes
+    assert "car 2" in middle.get_title() and "|wheel–rail force, wheel 5|" in right.get_xlabel()
+    # the curves are car 2's floor points, not car 1's
+    half = train.cars[1].bogie_centre_distance / 2
+    mine = assess.sperling(res, assess.floor_point(half, car=2)).value
+    np.testing.assert_allclose(middle.lines[0].get_ydata(), mine, rtol=1e-12)
+    assert not np.allclose(mine, assess.sperling(res, assess.floor_point(half)).value, rtol=1e-6)
+    with pytest.raises(ValueError, match=r"car: must be an integer from 1 to 2"):
+        plotting.comfort_safety_figure(res, car=3)
+    written = plotting.run_figures(res, tmp_path)
+    assert {"comfort_safety.png", "comfort_safety_car2.png"} <= {os.path.basename(p) for p in written}
 
 
 def test_the_comfort_and_safety_figure(runs):

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .model import cars_of
+from .plan import car_suffix
 from .results import MonteCarloResult, PemResult
 
 if TYPE_CHECKING:
@@ -332,23 +333,32 @@ def comfort_safety_figure(
     res: PemResult,
     mc: MonteCarloResult | None = None,
     path: str | os.PathLike[str] | None = None,
-    force: str = "wheel_rail_force_1",
+    force: str | None = None,
+    car: int = 1,
 ) -> Any:
-    """Ride comfort and running safety of a run (:mod:`pemtrack.assess`): the Wk and Wb weighted
-    RMS along the run on the car body floor above each bogie centre and at the centre (left),
-    Sperling's ride index Wz at the same points (middle), and the probability that ``|force|``
-    exceeds a level in the observation window against the level (right; PEM as a curve, Monte
-    Carlo, where its samples of ``force`` were kept, as points with binomial standard errors)."""
+    """Ride comfort and running safety of a run (:mod:`pemtrack.assess`) for car ``car`` (1: a
+    train's leading car): the Wk and Wb weighted RMS along the run on the car body floor above
+    each bogie centre and at the centre (left), Sperling's ride index Wz at the same points
+    (middle), and the probability that ``|force|`` exceeds a level in the observation window
+    against the level (right; PEM as a curve, Monte Carlo, where its samples of ``force`` were
+    kept, as points with binomial standard errors). ``force`` defaults to the wheel–rail force of
+    the car's leading wheel."""
     from . import assess
 
+    cars = cars_of(res.case.vehicle)
+    if isinstance(car, bool) or not isinstance(car, (int, np.integer)) or not 1 <= car <= len(cars):
+        raise ValueError(f"car: must be an integer from 1 to {len(cars)} (1: the leading car), got {car!r}")
+    if force is None:
+        force = f"wheel_rail_force_{4 * (car - 1) + 1}"
+    of_car = f", car {car}" if len(cars) > 1 else ""
     plt = _plt()
     fig, (left, middle, right) = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained")
     x, xlabel = _x_axis(res, "position")
-    half = cars_of(res.case.vehicle)[0].bogie_centre_distance / 2  # car 1 (a train's first car)
+    half = cars[car - 1].bogie_centre_distance / 2
     peak, peak_wz = 0.0, 0.0
     lo, hi = _window(res, "position")
     for i, (a, where) in enumerate(((half, "front bogie"), (0.0, "centre"), (-half, "rear bogie"))):
-        point = assess.floor_point(a)
+        point = assess.floor_point(a, car=car)
         for wname, style in (("Wk", "-"), ("Wb", "--")):
             v = assess.weighted_rms(res, point, wname).value
             peak = max(peak, float(np.nanmax(v)))
@@ -362,11 +372,11 @@ def comfort_safety_figure(
         _plain(ax)
     left.set_ylim(0, 1.1 * peak if peak > 0 else 1)
     left.set_ylabel("weighted RMS acceleration [m/s²]")
-    left.set_title("Ride comfort: frequency-weighted RMS (grey: window)", fontsize=10)
+    left.set_title(f"Ride comfort{of_car}: frequency-weighted RMS (grey: window)", fontsize=10)
     left.legend(fontsize=7, loc="lower right")
     middle.set_ylim(0, 1.15 * peak_wz if peak_wz > 0 else 1)
     middle.set_ylabel("Sperling's ride index Wz [-]")
-    middle.set_title("Ride comfort: Sperling's Wz, car body floor (grey: window)", fontsize=10)
+    middle.set_title(f"Ride comfort{of_car}: Sperling's Wz, car body floor (grey: window)", fontsize=10)
     middle.legend(fontsize=7, loc="lower right")
     sigma = float(res.sd(force)[res.window].max())
     levels = np.linspace(1.0, 4.5, 36) * sigma
@@ -390,7 +400,7 @@ def comfort_safety_figure(
     right.set_ylim(max(1e-6, float(np.nanmin(p[p > 0])) / 2) if (p > 0).any() else 1e-6, 1.05)
     right.set_xlabel(f"level of |{res.describe(force)}| [{unit}]")
     right.set_ylabel("probability of exceedance in the window [-]")
-    right.set_title("Running safety: exceedance of the wheel–rail force", fontsize=10)
+    right.set_title(f"Running safety{of_car}: exceedance of the wheel–rail force", fontsize=10)
     right.legend(fontsize=7, loc="lower left")
     return _save(fig, path, dpi=110)
 
@@ -519,8 +529,10 @@ def run_figures(
 ) -> list[str]:
     """The figures of ``pemtrack run`` written into ``out_dir``: the overview, a PSD map with its
     slices for each of ``names`` (default: the :data:`KEY_OUTPUTS` and the track's layer
-    accelerations present) and, with ``mc``,
-    SD of PEM against Monte Carlo. Returns the paths written."""
+    accelerations present), with ``mc`` SD of PEM against Monte Carlo, and the comfort and safety
+    figure of every car whose car body outputs were computed (``comfort_safety.png`` for the
+    leading car, ``comfort_safety_car<k>.png`` for car k of a train). Returns the paths
+    written."""
     if names is None:
         track = res.plan.case.track
         layers = () if track.rigid else tuple(f"{layer}_acceleration" for layer in track.layer_outputs)
@@ -534,9 +546,12 @@ def run_figures(
     if mc is not None:
         written.append(os.path.join(out_dir, "sd_pem_vs_monte_carlo.png"))
         sd_comparison_figure(res, mc, written[-1])
-    if {"car_body_acceleration", "car_body_pitch_acceleration", "wheel_rail_force_1"} <= set(res.outputs):
-        written.append(os.path.join(out_dir, "comfort_safety.png"))
-        comfort_safety_figure(res, mc, written[-1])
+    for car in range(1, len(cars_of(res.case.vehicle)) + 1):
+        sfx = car_suffix(car)
+        needed = {f"car_body_acceleration{sfx}", f"car_body_pitch_acceleration{sfx}", f"wheel_rail_force_{4 * car - 3}"}
+        if needed <= set(res.outputs):
+            written.append(os.path.join(out_dir, "comfort_safety.png" if car == 1 else f"comfort_safety_car{car}.png"))
+            comfort_safety_figure(res, mc, written[-1], car=car)
     return written
 
 
