@@ -285,7 +285,6 @@ impl BandedLdlt<f64> {
             let (a, b) = (n - 1 - 2 * k, n - 2 - 2 * k);
             // offsets from row a + 2
             let far: Vec<_> = (a + 2..=last[a].max(a + 1))
-                .rev()
                 .map(|j| (j - (a + 2), [bwd(a, j), bwd(b, j)]))
                 .collect();
             let newest = if a + 1 < n {
