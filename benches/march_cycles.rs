@@ -44,7 +44,12 @@ fn main() {
         OutputRequest::ContactForce { wheel: 0 },
         OutputRequest::Track {
             layer: "rail".into(),
-            x: if n_slabs.is_some() { 10.3125 } else { 61.875 },
+            // the paper's observation point where the track reaches it
+            x: if n_slabs.is_none_or(|n| n >= 13) {
+                61.875
+            } else {
+                10.3125
+            },
             quantity: Quantity::Acceleration,
         },
     ];

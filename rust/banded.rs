@@ -409,8 +409,9 @@ pub struct BandedCholesky {
 /// for the row solved last before the pair (subtracted last: the pair waits on it for one
 /// multiply-add), `link` the coefficient of `a` in `b`.
 ///
-/// Forward (`R y = b`): pair `k` is rows `(2k, 2k + 1)`, far rows `first[2k] .. 2k − 1`,
-/// newest `2k − 1`. Backward (`Rᵀ x = y`): pair `k` is rows `(i, i − 1)` with `i = n − 1 − 2k`,
+/// Forward (`R y = b`, scaled: `ŷ` from `b̂`, see [`BandedCholesky`]): pair `k` is rows
+/// `(2k, 2k + 1)`, far rows `first[2k] .. 2k − 1`, newest `2k − 1`. Backward (`Rᵀ x = y`,
+/// scaled: `x` from `ŷ`): pair `k` is rows `(i, i − 1)` with `i = n − 1 − 2k`,
 /// far rows `i + 2 ..`, newest `i + 1`. Profiles are monotone, so in both directions row `b`'s
 /// reach lies within row `a`'s and the far rows are one contiguous run of the solution.
 ///
@@ -657,11 +658,18 @@ impl BandedCholesky {
         1.0 / self.inv_diag[i]
     }
 
-    /// Useful flops of one [`Self::solve_lanes`] call per column (multiply-add = 2 flops): the
-    /// factor's non-zeros, not its profile (the sweeps skip most of the profile's zeros).
-    pub fn flops_per_column(&self) -> f64 {
+    /// Useful flops of the two scaled sweeps per column (multiply-add = 2 flops): the factor's
+    /// non-zeros, not its profile (the sweeps skip most of the profile's zeros), and no
+    /// multiplications by the diagonal (see [`BandedCholesky`]).
+    pub fn sweep_flops_per_column(&self) -> f64 {
         let nonzeros = self.lower.iter().filter(|&&v| v != 0.0).count();
-        (2 * 2 * nonzeros + 2 * self.n) as f64
+        (2 * 2 * nonzeros) as f64
+    }
+
+    /// Useful flops of one [`Self::solve_lanes`] call per column: the sweeps and the scaling of
+    /// the right-hand side by `D²`.
+    pub fn flops_per_column(&self) -> f64 {
+        self.sweep_flops_per_column() + self.n as f64
     }
 }
 

@@ -1,6 +1,6 @@
 //! The track's history right-hand side `b = M u + C w` in sparse row form, fused with the
-//! update of the history pair `(u, w)` (see [`crate::newmark`] for the history form) and the
-//! forward sweep of the track solve.
+//! update of the scaled history pair `(ũ, w̃)` (see [`crate::newmark`] for the history form)
+//! and the scaled forward sweep of the track solve (see [`BandedCholesky`]).
 
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::newmark::Newmark;
@@ -57,16 +57,18 @@ impl Csr {
     }
 }
 
-/// The history right-hand side `b = M u + C w` of the track, fused with the step from the
-/// previous solve.
+/// The history right-hand side of the track, `b̂ = D² (4 a0 M ũ + 2 a1 C w̃)` (the scaled
+/// history pair of [`crate::newmark`], the input scale `D²` of the scaled forward sweep of
+/// [`BandedCholesky`]), fused with the step from the previous solve.
 ///
-/// One pass over the track rows: row `i` of `(u, w)` is moved to the next step (its new
+/// One pass over the track rows: row `i` of `(ũ, w̃)` is moved to the next step (its new
 /// displacement is `b_i`: the uncoupled solve with the contact correction added), and rows of the
-/// *next* step's `b` are formed a node pair at a time once all their neighbours are moved, and go
-/// through the forward sweep at once. The state is read once a step. The pairs multiply on the
-/// union of the two rows' patterns (a pair whose second row is empty, as the first row alone):
-/// 1.17 × `nnz(M) + nnz(C)` multiply-adds on the paper track (the flop counts report `nnz`, the
-/// useful work).
+/// *next* step's `b̂` are formed a node pair at a time once all their neighbours are moved, and go
+/// through the forward sweep at once, from registers. The state is read once a step. The pairs
+/// multiply on the union of the two rows' patterns (a pair whose second row is empty, as the
+/// first row alone): 1.17 × `nnz(M) + nnz(C)` multiply-adds on the paper track (the flop counts
+/// report `nnz`, the useful work). Multiplying only the non-zeros, in separate loops for the
+/// entries of one row of a pair, was 1.35x slower.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct HistoryOperator {
     /// `nnz(M) + nnz(C)`, the useful multiply-adds of a row of `b` summed over the rows
@@ -184,7 +186,7 @@ impl HistoryOperator {
         }
     }
 
-    /// Rows `2k` and `2k + 1` of `M u + C w` (see [`RowPairCsr`]).
+    /// Rows `2k` and `2k + 1` of `b̂ = D² (M u + C w)`, from the scaled pair (see [`RowPairCsr`]).
     #[inline(always)]
     fn row_pair<const NL: usize>(
         &self,
@@ -204,12 +206,12 @@ impl HistoryOperator {
         (a, b)
     }
 
-    /// With `advance`: moves `(u, w)` to the new displacements `b` (the uncoupled solve `x⁰`
-    /// with the contact correction already added) and replaces `b` by the next step's history;
-    /// without: just forms `b` from the current `(u, w)`. Each row
-    /// of `b` goes through the forward sweep of `factor` as soon as it and its pair partner are
-    /// formed (rows below them are done by then), so `b` leaves holding `R⁻¹ b` and the solve
-    /// only has its backward sweep left.
+    /// With `advance`: moves `(ũ, w̃)` (`u`, `w`) to the new displacements `b` (the uncoupled
+    /// solve `x⁰` with the contact correction already added) and replaces `b` by the next step's
+    /// history; without: just forms it from the current `(ũ, w̃)`. Each pair of rows of `b̂`
+    /// goes through the scaled forward sweep of `factor` as soon as it is formed (rows below
+    /// them are done by then), so `b` leaves holding `ŷ = D R⁻¹ b` and the solve only has its
+    /// backward sweep left.
     #[inline(always)]
     pub(crate) fn pass<const NL: usize>(
         &self,

@@ -12,8 +12,8 @@
 //! 2. banded matrices — [`banded`] (symmetric band storage, LDLᵀ, multi-column solves) and
 //!    [`dense`] (the small dense pieces);
 //! 3. time stepping — [`newmark`] (the scalar average-acceleration recursion and its history
-//!    form), [`history`] (the track's history right-hand side `M u + C w`, fused with the
-//!    update and the forward sweep), [`contact`] (Hertz spring, shape functions at the moving
+//!    form), [`history`] (the track's history right-hand side `M u + C w`, in scaled form, fused
+//!    with the update and the forward sweep), [`contact`] (Hertz spring, shape functions at the moving
 //!    wheel), [`influence`] (how the contact forces move the track), [`observation`] (what a
 //!    step records), [`block`] (a block's state, input and recorder), [`stepper`] (the coupled
 //!    step, contact coupled exactly by a Schur complement on the four wheel–rail forces, and

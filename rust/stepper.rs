@@ -230,7 +230,8 @@ struct BlockScratch {
     lam: Vec<Lane>,
     /// output values of a recorded step, `[output * nl + l]`
     out: Vec<Lane>,
-    /// track: the history `b`, `R⁻¹ b` after the fused pass, `x_t⁰` after the backward sweep
+    /// track: `D R⁻¹ b` (the scaled forward sweep's `ŷ`) after the fused pass, `x_t⁰` after the
+    /// backward sweep
     rhs_t: LaneVec,
     /// vehicle history `b_v`
     rhs_v: Vec<Lane>,
@@ -375,7 +376,7 @@ impl<'s> Stepper<'s> {
         let solve = self
             .track
             .as_ref()
-            .map_or(0.0, |t| t.factor.flops_per_column());
+            .map_or(0.0, |t| t.factor.sweep_flops_per_column());
         // per wheel: Y_j λ_j over its range (the influence length and the few DOFs the
         // contact point spans) and N_jᵀ x⁰; then S⁻¹ g (n_w × n_w) and the vehicle's A_v⁻¹ E λ
         let v = &self.vehicle;
@@ -385,8 +386,8 @@ impl<'s> Stepper<'s> {
             + w * 2.0 * 4.0
             + 2.0 * w * w
             + 2.0 * nnz(&v.qv);
-        // track: history form (3 multiply-adds a DOF); vehicle: (x, v, a) update
-        let update = 6.0 * nt + 7.0 * self.n_vehicle() as f64;
+        // track: the scaled history pair (2 subtractions a DOF); vehicle: (x, v, a) update
+        let update = 2.0 * nt + 7.0 * self.n_vehicle() as f64;
         let history_nnz = v.history.iter().map(Vec::len).sum::<usize>() as f64;
         let vehicle = 2.0 * 3.0 * history_nnz + 2.0 * nnz(&v.av_inv);
         hist + solve + contact + update + vehicle

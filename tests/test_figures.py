@@ -127,8 +127,9 @@ def test_a_trains_further_car_has_its_own_comfort_and_safety_figure(tmp_path):
     mine = assess.sperling(res, assess.floor_point(half, car=2)).value
     np.testing.assert_allclose(middle.lines[0].get_ydata(), mine, rtol=1e-12)
     assert not np.allclose(mine, assess.sperling(res, assess.floor_point(half)).value, rtol=1e-6)
-    with pytest.raises(ValueError, match=r"car: must be an integer from 1 to 2"):
-        plotting.comfort_safety_figure(res, car=3)
+    for bad in (3, 0, True, 2.0):
+        with pytest.raises(ValueError, match=r"car: must be an integer from 1 to 2"):
+            plotting.comfort_safety_figure(res, car=bad)
     written = plotting.run_figures(res, tmp_path)
     assert {"comfort_safety.png", "comfort_safety_car2.png"} <= {os.path.basename(p) for p in written}
 

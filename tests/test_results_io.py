@@ -326,7 +326,7 @@ def test_files_of_layout_2_still_load():
     # written by the previous layout (no frequency_weight, no case.analysis.quadrature): the same
     # numbers as this version's runs of the case they hold. Not bitwise: a kernel that sums in
     # another order changes every result at round-off, which the car body acceleration (recovered
-    # from displacement differences, so amplified by 1/(ω Δt)²) shows at about 1e-9 of its peak
+    # from displacement differences, so amplified by 1/(ω Δt)²) shows at up to 7e-9 of its peak
     data = os.path.join(os.path.dirname(__file__), "data")
     pem = pt.load_result(os.path.join(data, "layout2_pem.nc"))
     mc = pt.load_result(os.path.join(data, "layout2_mc.nc"))
