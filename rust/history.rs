@@ -248,3 +248,107 @@ impl HistoryOperator {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A random symmetric band matrix with entries where `keep(i, j)` (`j ≤ i`), diagonally
+    /// dominant where it keeps the diagonal.
+    fn band(n: usize, kd: usize, seed: u64, keep: impl Fn(usize, usize) -> bool) -> SymBanded<f64> {
+        let mut a = SymBanded::zeros(n, kd);
+        let mut s = seed;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for i in 0..n {
+            for j in i.saturating_sub(kd)..i {
+                if keep(i, j) {
+                    a.add(i, j, rnd()).unwrap();
+                }
+            }
+            if keep(i, i) {
+                a.add(i, i, 2.0 * kd as f64 + 1.0 + rnd()).unwrap();
+            }
+        }
+        a
+    }
+
+    fn rows<const NL: usize>(n: usize, seed: usize) -> Vec<Row<NL>> {
+        (0..n)
+            .map(|i| {
+                std::array::from_fn(|g| {
+                    std::array::from_fn(|q| (((i * 31 + g * 7 + q * 3 + seed) % 17) as f64) - 8.0)
+                })
+            })
+            .collect()
+    }
+
+    /// Column `c` of rows of lanes.
+    fn column<const NL: usize>(x: &[Row<NL>], c: usize) -> Vec<f64> {
+        x.iter().map(|r| r[c / LANES][c % LANES]).collect()
+    }
+
+    /// The fused pass (history rows with the forward sweep's `D²` folded in, the forward sweep
+    /// from registers) and then the backward sweep solve `A x = 4 a0 M ũ + 2 a1 C w̃`, against
+    /// the unscaled LDLᵀ solve of the same system; with `advance`, the pair moves by
+    /// `w̃' = x − w̃`, `ũ' = w̃' − ũ` first.
+    fn check<const NL: usize>(n: usize) {
+        let nm = Newmark::new(2.5e-4);
+        let mass = band(n, 3, 11 + n as u64, |_, _| true);
+        // no entries in odd rows: pairs whose second row is empty (multiplied alone)
+        let damping = band(n, 2, 5, |i, j| i % 2 == 0 && j % 2 == 0);
+        let stiffness = band(n, 3, 3, |_, _| true);
+        let mut a = SymBanded::zeros(n, 3);
+        for (m, s) in [(&stiffness, 1.0), (&damping, nm.a1), (&mass, nm.a0)] {
+            for (i, j, v) in m.lower_entries() {
+                a.add(i, j, s * v).unwrap();
+            }
+        }
+        let ldlt = a.factor_ldlt("A").unwrap();
+        let factor = ldlt.to_cholesky("A").unwrap();
+        let history = HistoryOperator::new(&mass, &damping, &nm, &factor);
+        let (su, sw) = nm.history_scales();
+        for advance in [false, true] {
+            let (mut u, mut w, mut b) = (rows::<NL>(n, 1), rows::<NL>(n, 5), rows::<NL>(n, 9));
+            let (u0, w0, x0) = (u.clone(), w.clone(), b.clone());
+            history.pass::<NL>(&nm, advance, &mut u, &mut w, &mut b, &factor);
+            factor.backward_rows::<NL>(&mut b);
+            for c in 0..NL * LANES {
+                let (mut uc, mut wc) = (column(&u0, c), column(&w0, c));
+                if advance {
+                    for i in 0..n {
+                        let x = column(&x0, c)[i];
+                        wc[i] = x - wc[i];
+                        uc[i] = wc[i] - uc[i];
+                    }
+                    assert_eq!(column(&u, c), uc, "ũ' (n = {n}, NL = {NL})");
+                    assert_eq!(column(&w, c), wc, "w̃' (n = {n}, NL = {NL})");
+                }
+                let (mut mu, mut cw) = (vec![0.0; n], vec![0.0; n]);
+                mass.matvec(&uc, &mut mu);
+                damping.matvec(&wc, &mut cw);
+                let mut want: Vec<f64> = (0..n).map(|i| su * mu[i] + sw * cw[i]).collect();
+                ldlt.solve_in_place(&mut want);
+                let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (i, (got, want)) in column(&b, c).iter().zip(&want).enumerate() {
+                    assert!(
+                        (got - want).abs() <= 1e-12 * scale,
+                        "row {i}: {got} against {want} (n = {n}, NL = {NL}, advance {advance})"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_fused_pass_and_backward_sweep_solve_the_history_system() {
+        for n in [2, 9, 10, 37, 40] {
+            check::<1>(n);
+            check::<3>(n);
+        }
+    }
+}
