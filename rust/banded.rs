@@ -673,6 +673,36 @@ impl BandedCholesky {
     }
 }
 
+/// A random symmetric band matrix for the unit tests: pseudo-random entries where `keep(i, j)`
+/// (`j ≤ i`), and a dominant diagonal where it keeps the diagonal (SPD when it keeps all of it).
+#[cfg(test)]
+pub(crate) fn random_band(
+    n: usize,
+    kd: usize,
+    seed: u64,
+    keep: impl Fn(usize, usize) -> bool,
+) -> SymBanded<f64> {
+    let mut a = SymBanded::zeros(n, kd);
+    let mut s = seed;
+    let mut rnd = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    for i in 0..n {
+        for j in i.saturating_sub(kd)..i {
+            if keep(i, j) {
+                a.add(i, j, rnd()).unwrap();
+            }
+        }
+        if keep(i, i) {
+            a.add(i, i, 2.0 * kd as f64 + 1.0 + rnd()).unwrap();
+        }
+    }
+    a
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -680,21 +710,7 @@ mod tests {
 
     /// A random SPD band matrix: diagonally dominant with pseudo-random off-diagonals.
     fn spd(n: usize, kd: usize, seed: u64) -> SymBanded<f64> {
-        let mut a = SymBanded::zeros(n, kd);
-        let mut s = seed;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
-        for i in 0..n {
-            for j in i.saturating_sub(kd)..i {
-                a.add(i, j, rnd()).unwrap();
-            }
-            a.add(i, i, 2.0 * kd as f64 + 1.0 + rnd()).unwrap();
-        }
-        a
+        random_band(n, kd, seed, |_, _| true)
     }
 
     /// Dense reference solve with faer's Cholesky.

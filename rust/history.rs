@@ -252,30 +252,7 @@ impl HistoryOperator {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A random symmetric band matrix with entries where `keep(i, j)` (`j ≤ i`), diagonally
-    /// dominant where it keeps the diagonal.
-    fn band(n: usize, kd: usize, seed: u64, keep: impl Fn(usize, usize) -> bool) -> SymBanded<f64> {
-        let mut a = SymBanded::zeros(n, kd);
-        let mut s = seed;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
-        for i in 0..n {
-            for j in i.saturating_sub(kd)..i {
-                if keep(i, j) {
-                    a.add(i, j, rnd()).unwrap();
-                }
-            }
-            if keep(i, i) {
-                a.add(i, i, 2.0 * kd as f64 + 1.0 + rnd()).unwrap();
-            }
-        }
-        a
-    }
+    use crate::banded::random_band as band;
 
     fn rows<const NL: usize>(n: usize, seed: usize) -> Vec<Row<NL>> {
         (0..n)
