@@ -418,8 +418,8 @@ pub struct BandedCholesky {
 /// A far row whose coefficients are both zero is left out (`row` holds the others, ascending:
 /// forward as row numbers, backward as offsets from row `i + 2`). The profile holds many: the
 /// rotations of nodes beyond the next one, and the monotone profile's extension of short rows;
-/// on the paper track 20 % of the far entries. Leaving them out changes no number: the entries kept are subtracted in the
-/// same order, and the products left out were zeros.
+/// on the paper track 20 % of the far entries. Leaving them out changes no number: the entries
+/// kept are subtracted in the same order, and the products left out were zeros.
 #[derive(Clone, Debug, Default)]
 struct RowPairs {
     start: Vec<usize>,
@@ -664,12 +664,6 @@ impl BandedCholesky {
     pub fn sweep_flops_per_column(&self) -> f64 {
         let nonzeros = self.lower.iter().filter(|&&v| v != 0.0).count();
         (2 * 2 * nonzeros) as f64
-    }
-
-    /// Useful flops of one [`Self::solve_lanes`] call per column: the sweeps and the scaling of
-    /// the right-hand side by `D²`.
-    pub fn flops_per_column(&self) -> f64 {
-        self.sweep_flops_per_column() + self.n as f64
     }
 }
 

@@ -297,8 +297,7 @@ mod tests {
             for c in 0..NL * LANES {
                 let (mut uc, mut wc) = (column(&u0, c), column(&w0, c));
                 if advance {
-                    for i in 0..n {
-                        let x = column(&x0, c)[i];
+                    for (i, x) in column(&x0, c).into_iter().enumerate() {
                         wc[i] = x - wc[i];
                         uc[i] = wc[i] - uc[i];
                     }

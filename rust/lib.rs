@@ -13,8 +13,8 @@
 //!    [`dense`] (the small dense pieces);
 //! 3. time stepping — [`newmark`] (the scalar average-acceleration recursion and its history
 //!    form), [`history`] (the track's history right-hand side `M u + C w`, in scaled form, fused
-//!    with the update and the forward sweep), [`contact`] (Hertz spring, shape functions at the moving
-//!    wheel), [`influence`] (how the contact forces move the track), [`observation`] (what a
+//!    with the update and the forward sweep), [`contact`] (Hertz spring, shape functions at the
+//!    moving wheel), [`influence`] (how the contact forces move the track), [`observation`] (what a
 //!    step records), [`block`] (a block's state, input and recorder), [`stepper`] (the coupled
 //!    step, contact coupled exactly by a Schur complement on the four wheel–rail forces, and
 //!    its march), [`harmonic`] (the frozen-contact steady state used as a start) and

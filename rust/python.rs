@@ -642,6 +642,13 @@ fn build_info<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// The columns of a PEM block on the selected path: `block_columns`, or fewer where the path
+/// marches narrower rows faster (the core's own rule, for a run split into tasks by Python).
+#[pyfunction]
+fn march_columns(block_columns: usize) -> PyResult<usize> {
+    crate::simd::march_columns(block_columns).map_err(to_py)
+}
+
 /// Raises a panic inside the core (to test that it arrives as an exception, not an abort).
 #[pyfunction]
 #[pyo3(signature = (threads=1))]
@@ -671,6 +678,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(monte_carlo_blocks, m)?)?;
     m.add_function(wrap_pyfunction!(build_info, m)?)?;
+    m.add_function(wrap_pyfunction!(march_columns, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     m.add_function(wrap_pyfunction!(_paper_defaults_match, m)?)?;
     Ok(())

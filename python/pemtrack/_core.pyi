@@ -32,6 +32,7 @@ __all__ = [
     "monte_carlo",
     "monte_carlo_blocks",
     "build_info",
+    "march_columns",
     "_panic_for_test",
     "_paper_defaults_match",
 ]
@@ -91,5 +92,6 @@ def monte_carlo_blocks(
     """The blocks of samples ``first_sample ..`` of an ensemble, each a dict as :func:`monte_carlo`'s."""
 
 def build_info() -> dict[str, Any]: ...
+def march_columns(block_columns: int) -> int: ...
 def _panic_for_test(threads: int = 1) -> None: ...
 def _paper_defaults_match(plan: RunPlan) -> tuple[bool, bool, bool]: ...

@@ -102,7 +102,7 @@ def pem_on(
     omega = np.ascontiguousarray(p.omega)
     # tasks of whole march blocks: a task of 16 frequencies would march as 24 + 8 columns on
     # AVX2, whose one-lane rows cost 0.55 of three-lane ones
-    block = min(p.block_columns, int(_core.build_info()["march_columns"])) // 2
+    block = _core.march_columns(p.block_columns) // 2
     ranges = block_ranges(len(omega), block, tasks)
     futures = [
         executor.submit(

@@ -329,6 +329,12 @@ def sd_comparison_figure(
     return _save(fig, path, dpi=110)
 
 
+def _leading_wheel_force(car: int) -> str:
+    """The wheel–rail force output of car ``car``'s leading wheel (a car has four wheels,
+    numbered from the front of the train)."""
+    return f"wheel_rail_force_{4 * (car - 1) + 1}"
+
+
 def comfort_safety_figure(
     res: PemResult,
     mc: MonteCarloResult | None = None,
@@ -349,7 +355,7 @@ def comfort_safety_figure(
     if isinstance(car, bool) or not isinstance(car, (int, np.integer)) or not 1 <= car <= len(cars):
         raise ValueError(f"car: must be an integer from 1 to {len(cars)} (1: the leading car), got {car!r}")
     if force is None:
-        force = f"wheel_rail_force_{4 * (car - 1) + 1}"
+        force = _leading_wheel_force(car)
     of_car = f", car {car}" if len(cars) > 1 else ""
     plt = _plt()
     fig, (left, middle, right) = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained")
@@ -548,7 +554,7 @@ def run_figures(
         sd_comparison_figure(res, mc, written[-1])
     for car in range(1, len(cars_of(res.case.vehicle)) + 1):
         sfx = car_suffix(car)
-        needed = {f"car_body_acceleration{sfx}", f"car_body_pitch_acceleration{sfx}", f"wheel_rail_force_{4 * car - 3}"}
+        needed = {f"car_body_acceleration{sfx}", f"car_body_pitch_acceleration{sfx}", _leading_wheel_force(car)}
         if needed <= set(res.outputs):
             written.append(os.path.join(out_dir, "comfort_safety.png" if car == 1 else f"comfort_safety_car{car}.png"))
             comfort_safety_figure(res, mc, written[-1], car=car)
