@@ -465,7 +465,12 @@ impl RowPairs {
         let (mut a, mut b) = rows;
         let range = self.start[k]..self.start[k + 1];
         for (c, &j) in self.far[range.clone()].iter().zip(&self.row[range]) {
-            eliminate_pair(c, &far_rows[j as usize], &mut a, &mut b);
+            debug_assert!((j as usize) < far_rows.len());
+            // SAFETY: `build` kept far rows inside the profile: forward, `j < 2k`, the rows
+            // solved before the pair (`far_rows`); backward, `j ≤ last[i] − (i + 2) < n − (i + 2)`,
+            // the rows after `i + 1` (`backward_rows` splits at `i + 1`, so `x` has `n` rows)
+            let xj = unsafe { far_rows.get_unchecked(j as usize) };
+            eliminate_pair(c, xj, &mut a, &mut b);
         }
         if let Some(xj) = newest {
             eliminate_pair(&self.newest[k], xj, &mut a, &mut b);
@@ -592,6 +597,26 @@ impl BandedCholesky {
         let (done, rest) = x.split_at_mut(a);
         // the far rows' offsets count from row 0
         (rest[0], rest[1]) = self.forward_pairs.solve::<NL>(k, rows, done, done.last());
+    }
+
+    /// The terms of forward pair `k` (rows `2k`, `2k + 1`) of the scaled sweep, for a caller
+    /// that runs the pair's multiply-adds in a loop of its own (the fused history pass): the
+    /// rows it subtracts in order, far rows ascending and then the newest row `2k − 1`, each
+    /// with `[coefficient in 2k, coefficient in 2k + 1]`, and the link (the coefficient of row
+    /// `2k` in row `2k + 1`, subtracted last). `ŷ_2k = b̂_2k − Σ c₀ ŷ_j`,
+    /// `ŷ_2k+1 = b̂_2k+1 − Σ c₁ ŷ_j − link · ŷ_2k`: the operations of [`Self::forward_pair`].
+    pub(crate) fn forward_pair_terms(&self, k: usize) -> (Vec<(usize, [f64; 2])>, f64) {
+        let p = &self.forward_pairs;
+        let range = p.start[k]..p.start[k + 1];
+        let mut terms: Vec<(usize, [f64; 2])> = p.row[range.clone()]
+            .iter()
+            .zip(&p.far[range])
+            .map(|(&j, &c)| (j as usize, c))
+            .collect();
+        if k > 0 {
+            terms.push((2 * k - 1, p.newest[k]));
+        }
+        (terms, p.link[k])
     }
 
     /// The scaled backward sweep, `x` from `ŷ` in place (after all forward rows), two rows at a

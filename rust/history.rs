@@ -59,107 +59,107 @@ impl Csr {
 
 /// The history right-hand side of the track, `b̂ = D² (4 a0 M ũ + 2 a1 C w̃)` (the scaled
 /// history pair of [`crate::newmark`], the input scale `D²` of the scaled forward sweep of
-/// [`BandedCholesky`]), fused with the step from the previous solve.
+/// [`BandedCholesky`]), fused with the step from the previous solve and with the forward sweep.
 ///
-/// One pass over the track rows: row `i` of `(ũ, w̃)` is moved to the next step (its new
-/// displacement is `b_i`: the uncoupled solve with the contact correction added), and rows of the
-/// *next* step's `b̂` are formed a node pair at a time once all their neighbours are moved, and go
-/// through the forward sweep at once, from registers. The state is read once a step. The pairs
-/// multiply on the union of the two rows' patterns (a pair whose second row is empty, as the
+/// The pass works on one buffer of `3 n` rows, `[ũ | w̃ | b]`. One pass over the
+/// track rows: row `i` of `(ũ, w̃)` is moved to the next step (its new displacement is `b_i`: the
+/// uncoupled solve with the contact correction added), and the *next* step's rows of `ŷ` are
+/// formed a node pair at a time once all their neighbours are moved. A pair's products with `ũ`
+/// (`M`), with `w̃` (`C`) and its forward sweep (the earlier rows of `ŷ`) are one list of terms
+/// over the buffer ([`PassPairs`]), run in one loop into the pair's two accumulators, so that a
+/// pair costs one loop, not three. The state is read once a step. The pairs multiply on the union
+/// of the two rows' patterns (a pair whose second row has no `C` entries multiplies those as the
 /// first row alone): 1.17 × `nnz(M) + nnz(C)` multiply-adds on the paper track (the flop counts
-/// report `nnz`, the useful work). Multiplying only the non-zeros, in separate loops for the
-/// entries of one row of a pair, was 1.35x slower.
+/// report `nnz`, the useful work).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct HistoryOperator {
     /// `nnz(M) + nnz(C)`, the useful multiply-adds of a row of `b` summed over the rows
     pub(crate) nnz: usize,
-    m_pairs: RowPairCsr,
-    c_pairs: RowPairCsr,
+    n: usize,
+    pairs: PassPairs,
     reach: usize,
 }
 
-/// Rows `(2k, 2k + 1)` of a sparse matrix on the union of their patterns, `[a_2k,j, a_2k+1,j]`
-/// (zero where one row has no entry): a pair of rows loads each source row once. Track DOFs
-/// come in node pairs `(w, θ)`, whose rows couple the same neighbours.
+/// The fused pass's terms, pair by pair: pair `k` (rows `2k`, `2k + 1` of `ŷ`) is
+/// `Σ c · row` over its terms, each a row of the pass buffer `[ũ | w̃ | b]` with
+/// `[coefficient in 2k, coefficient in 2k + 1]`, in the order of the separate products: `M`
+/// on `ũ` in column order, `C` on `w̃` in column order, then the forward sweep's rows of `ŷ`
+/// (negated coefficients, far rows ascending, the newest row last), and then
+/// `ŷ_2k+1 −= link · ŷ_2k`.
 ///
-/// Where the second row is empty (the dampers of slab and roadbed act on their displacements
-/// only, so `C` has no rotation rows there) the pair is multiplied as the first row alone
-/// (`lone`): the same sums, without the second row's products with zero.
+/// Terms `[start[k], lone_start[k])` feed both rows; `[lone_start[k], lone_end[k])` the first
+/// row alone (the `C` terms of a pair whose second row has no `C` entry: the dampers of slab
+/// and roadbed act on their displacements only, so `C` has no rotation rows there), and
+/// `[lone_end[k], start[k + 1])` both rows again. A pair without lone terms is one loop.
 #[derive(Clone, Debug, Default)]
-struct RowPairCsr {
+struct PassPairs {
     start: Vec<usize>,
-    col: Vec<u32>,
-    val: Vec<[f64; 2]>,
-    lone: Vec<bool>,
+    lone_start: Vec<usize>,
+    lone_end: Vec<usize>,
+    row: Vec<u32>,
+    coef: Vec<[f64; 2]>,
+    link: Vec<f64>,
 }
 
-impl RowPairCsr {
-    /// `a += row 2k · src`, and with `BOTH` also `b += row 2k + 1 · src` (a compile-time choice,
-    /// so that a lone row's loop has no second row's products with zero).
-    #[inline(always)]
-    fn accumulate<const NL: usize, const BOTH: bool>(
-        &self,
-        k: usize,
-        src: &[Row<NL>],
-        a: &mut Row<NL>,
-        b: &mut Row<NL>,
-    ) {
-        let range = self.start[k]..self.start[k + 1];
-        for (&j, v) in self.col[range.clone()].iter().zip(&self.val[range]) {
-            let s = &src[j as usize];
-            for g in 0..NL {
-                for q in 0..LANES {
-                    a[g][q] = v[0].mul_add(s[g][q], a[g][q]);
-                    if BOTH {
-                        b[g][q] = v[1].mul_add(s[g][q], b[g][q]);
-                    }
+/// `a += c₀ x`, and with `BOTH` also `b += c₁ x`, over terms (rows of `rows`) `range`.
+///
+/// # Safety
+/// Every `row[range]` must index `rows` (checked once a pass: see [`HistoryOperator::pass`]).
+#[inline(always)]
+unsafe fn accumulate_terms<const NL: usize, const BOTH: bool>(
+    p: &PassPairs,
+    range: std::ops::Range<usize>,
+    rows: &[Row<NL>],
+    a: &mut Row<NL>,
+    b: &mut Row<NL>,
+) {
+    for (&j, c) in p.row[range.clone()].iter().zip(&p.coef[range]) {
+        // SAFETY: the caller's contract
+        let x = unsafe { rows.get_unchecked(j as usize) };
+        for g in 0..NL {
+            for q in 0..LANES {
+                a[g][q] = c[0].mul_add(x[g][q], a[g][q]);
+                if BOTH {
+                    b[g][q] = c[1].mul_add(x[g][q], b[g][q]);
                 }
             }
         }
     }
+}
 
-    fn new(m: &Csr) -> Self {
-        let n = m.start.len() - 1;
-        let mut p = RowPairCsr {
-            start: vec![0],
-            ..Default::default()
-        };
-        // with n odd the last pair's second row is empty
-        for k in 0..n.div_ceil(2) {
-            let mut merged: Vec<(u32, [f64; 2])> = Vec::new();
-            for (half, r) in [2 * k, 2 * k + 1]
-                .into_iter()
-                .take_while(|&r| r < n)
-                .enumerate()
-            {
-                for e in m.start[r]..m.start[r + 1] {
-                    let j = m.col[e];
-                    match merged.iter_mut().find(|(c, _)| *c == j) {
-                        Some((_, v)) => v[half] = m.val[e],
-                        None => {
-                            let mut v = [0.0; 2];
-                            v[half] = m.val[e];
-                            merged.push((j, v));
-                        }
-                    }
+/// Rows `(2k, 2k + 1)` of a sparse matrix on the union of their patterns: `(j, [a_2k,j,
+/// a_2k+1,j])` in column order (zero where one row has no entry). Track DOFs come in node pairs
+/// `(w, θ)`, whose rows couple the same neighbours, so a pair of rows loads each source row once.
+fn union_pair(m: &Csr, k: usize) -> Vec<(u32, [f64; 2])> {
+    let n = m.start.len() - 1;
+    let mut merged: Vec<(u32, [f64; 2])> = Vec::new();
+    // with n odd the last pair's second row is empty
+    for (half, r) in [2 * k, 2 * k + 1]
+        .into_iter()
+        .take_while(|&r| r < n)
+        .enumerate()
+    {
+        for e in m.start[r]..m.start[r + 1] {
+            let j = m.col[e];
+            match merged.iter_mut().find(|(c, _)| *c == j) {
+                Some((_, v)) => v[half] = m.val[e],
+                None => {
+                    let mut v = [0.0; 2];
+                    v[half] = m.val[e];
+                    merged.push((j, v));
                 }
             }
-            merged.sort_by_key(|e| e.0);
-            p.lone.push(merged.iter().all(|(_, v)| v[1] == 0.0));
-            for (j, v) in merged {
-                p.col.push(j);
-                p.val.push(v);
-            }
-            p.start.push(p.col.len());
         }
-        p
     }
+    merged.sort_by_key(|e| e.0);
+    merged
 }
 
 impl HistoryOperator {
     /// `b̂ = D² (s_u M ũ + s_w C w̃)`: the scales `(s_u, s_w)` of the history pair
     /// ([`Newmark::history_scales`]) and the input scale `D²` of `factor`'s forward sweep
-    /// ([`BandedCholesky::forward_input_scale`]) folded into the coefficients.
+    /// ([`BandedCholesky::forward_input_scale`]) folded into the coefficients, and the forward
+    /// sweep's terms ([`BandedCholesky::forward_pair_terms`]) appended to each pair's.
     pub(crate) fn new(
         mass: &SymBanded<f64>,
         damping: &SymBanded<f64>,
@@ -176,56 +176,98 @@ impl HistoryOperator {
                     .for_each(|v| *v *= row_scale);
             }
         }
-        let reach = m.reach().max(c.reach());
-        let (m_pairs, c_pairs) = (RowPairCsr::new(&m), RowPairCsr::new(&c));
+        let n = mass.n();
+        let mut p = PassPairs::default();
+        let to_row = |j: usize| u32::try_from(j).expect("track rows fit u32");
+        for k in 0..n.div_ceil(2) {
+            p.start.push(p.row.len());
+            for (j, v) in union_pair(&m, k) {
+                p.row.push(j);
+                p.coef.push(v);
+            }
+            let damped = union_pair(&c, k);
+            let lone = damped.iter().all(|(_, v)| v[1] == 0.0);
+            if lone {
+                p.lone_start.push(p.row.len());
+            }
+            for (j, v) in damped {
+                p.row.push(to_row(n + j as usize));
+                p.coef.push(v);
+            }
+            p.lone_end.push(p.row.len());
+            if !lone {
+                p.lone_start.push(p.row.len());
+            }
+            // a whole pair goes through the forward sweep; with n odd the last row alone does,
+            // after the pass (`forward_odd_row`)
+            let link = if 2 * k + 1 < n {
+                let (terms, link) = factor.forward_pair_terms(k);
+                for (j, c) in terms {
+                    p.row.push(to_row(2 * n + j));
+                    p.coef.push([-c[0], -c[1]]);
+                }
+                link
+            } else {
+                0.0
+            };
+            p.link.push(link);
+        }
+        p.start.push(p.row.len());
         HistoryOperator {
             nnz: m.val.len() + c.val.len(),
-            m_pairs,
-            c_pairs,
-            reach,
+            n,
+            reach: m.reach().max(c.reach()),
+            pairs: p,
         }
     }
 
-    /// Rows `2k` and `2k + 1` of `b̂ = D² (M u + C w)`, from the scaled pair (see [`RowPairCsr`]).
+    /// Pair `k` of the pass from the buffer (see [`PassPairs`]).
     #[inline(always)]
-    fn row_pair<const NL: usize>(
-        &self,
-        k: usize,
-        u: &[Row<NL>],
-        w: &[Row<NL>],
-    ) -> (Row<NL>, Row<NL>) {
+    fn pair<const NL: usize>(&self, k: usize, rows: &[Row<NL>]) -> (Row<NL>, Row<NL>) {
+        let p = &self.pairs;
         let mut a = [[0.0; LANES]; NL];
         let mut b = [[0.0; LANES]; NL];
-        for (mat, src) in [(&self.m_pairs, u), (&self.c_pairs, w)] {
-            if mat.lone[k] {
-                mat.accumulate::<NL, false>(k, src, &mut a, &mut b);
+        let (s, ls, le, e) = (p.start[k], p.lone_start[k], p.lone_end[k], p.start[k + 1]);
+        // SAFETY: `pass` checked that `rows` has the 3 n rows every term indexes
+        unsafe {
+            if ls == le {
+                accumulate_terms::<NL, true>(p, s..e, rows, &mut a, &mut b);
             } else {
-                mat.accumulate::<NL, true>(k, src, &mut a, &mut b);
+                accumulate_terms::<NL, true>(p, s..ls, rows, &mut a, &mut b);
+                accumulate_terms::<NL, false>(p, ls..le, rows, &mut a, &mut b);
+                accumulate_terms::<NL, true>(p, le..e, rows, &mut a, &mut b);
+            }
+        }
+        let link = -p.link[k];
+        for g in 0..NL {
+            for q in 0..LANES {
+                b[g][q] = link.mul_add(a[g][q], b[g][q]);
             }
         }
         (a, b)
     }
 
-    /// With `advance`: moves `(ũ, w̃)` (`u`, `w`) to the new displacements `b` (the uncoupled
-    /// solve `x⁰` with the contact correction already added) and replaces `b` by the next step's
-    /// history; without: just forms it from the current `(ũ, w̃)`. Each pair of rows of `b̂`
-    /// goes through the scaled forward sweep of `factor` as soon as it is formed (rows below
-    /// them are done by then), so `b` leaves holding `ŷ = D R⁻¹ b` and the solve only has its
-    /// backward sweep left.
+    /// With `advance`: moves `(ũ, w̃)` to the new displacements `b` (the uncoupled solve `x⁰`
+    /// with the contact correction already added) and replaces `b` by the next step's history;
+    /// without: just forms it from the current `(ũ, w̃)`. Each pair of rows of `b̂` goes through
+    /// the scaled forward sweep of `factor` as it is formed (rows below them are done by then),
+    /// so `b` leaves holding `ŷ = D R⁻¹ b` and the solve only has its backward sweep left.
     #[inline(always)]
     pub(crate) fn pass<const NL: usize>(
         &self,
         nm: &Newmark,
         advance: bool,
-        u: &mut [Row<NL>],
-        w: &mut [Row<NL>],
-        b: &mut [Row<NL>],
+        rows: &mut [Row<NL>],
         factor: &BandedCholesky,
     ) {
-        let n = u.len();
+        let n = self.n;
+        // every term indexes the 3 n rows (see `PassPairs`): the unchecked reads rely on this
+        assert_eq!(rows.len(), 3 * n, "the pass buffer holds [ũ | w̃ | b]");
         for i in 0..n + self.reach {
             if advance && i < n {
-                let xn = b[i];
+                let xn = rows[2 * n + i];
+                let (uw, _) = rows.split_at_mut(2 * n);
+                let (u, w) = uw.split_at_mut(n);
                 let (ui, wi) = (&mut u[i], &mut w[i]);
                 for g in 0..NL {
                     for q in 0..LANES {
@@ -237,14 +279,15 @@ impl HistoryOperator {
                 let r = i - self.reach;
                 // rows are formed and go through the forward sweep in pairs (2k, 2k + 1)
                 if r % 2 == 1 {
-                    factor.forward_pair::<NL>(r / 2, self.row_pair::<NL>(r / 2, u, w), b);
+                    let (a, b) = self.pair::<NL>(r / 2, rows);
+                    (rows[2 * n + r - 1], rows[2 * n + r]) = (a, b);
                 } else if r == n - 1 {
-                    b[r] = self.row_pair::<NL>(r / 2, u, w).0;
+                    rows[2 * n + r] = self.pair::<NL>(r / 2, rows).0;
                 }
             }
         }
         if n % 2 == 1 {
-            factor.forward_odd_row::<NL>(b);
+            factor.forward_odd_row::<NL>(&mut rows[2 * n..]);
         }
     }
 }
@@ -253,6 +296,17 @@ impl HistoryOperator {
 mod tests {
     use super::*;
     use crate::banded::random_band as band;
+
+    /// A block's track rows in the fused pass's layout: one buffer `[ũ | w̃ | b]` of `3 n` rows
+    /// (see [`HistoryOperator`]), as its three parts.
+    fn split_rows<const NL: usize>(
+        rows: &mut [Row<NL>],
+    ) -> (&mut [Row<NL>], &mut [Row<NL>], &mut [Row<NL>]) {
+        let n = rows.len() / 3;
+        let (u, rest) = rows.split_at_mut(n);
+        let (w, b) = rest.split_at_mut(n);
+        (u, w, b)
+    }
 
     fn rows<const NL: usize>(n: usize, seed: usize) -> Vec<Row<NL>> {
         (0..n)
@@ -290,10 +344,12 @@ mod tests {
         let history = HistoryOperator::new(&mass, &damping, &nm, &factor);
         let (su, sw) = nm.history_scales();
         for advance in [false, true] {
-            let (mut u, mut w, mut b) = (rows::<NL>(n, 1), rows::<NL>(n, 5), rows::<NL>(n, 9));
-            let (u0, w0, x0) = (u.clone(), w.clone(), b.clone());
-            history.pass::<NL>(&nm, advance, &mut u, &mut w, &mut b, &factor);
-            factor.backward_rows::<NL>(&mut b);
+            let mut buffer: Vec<Row<NL>> =
+                [1, 5, 9].iter().flat_map(|&s| rows::<NL>(n, s)).collect();
+            let (u0, w0, x0) = (rows::<NL>(n, 1), rows::<NL>(n, 5), rows::<NL>(n, 9));
+            history.pass::<NL>(&nm, advance, &mut buffer, &factor);
+            let (u, w, b) = split_rows(&mut buffer);
+            factor.backward_rows::<NL>(b);
             for c in 0..NL * LANES {
                 let (mut uc, mut wc) = (column(&u0, c), column(&w0, c));
                 if advance {
@@ -301,8 +357,8 @@ mod tests {
                         wc[i] = x - wc[i];
                         uc[i] = wc[i] - uc[i];
                     }
-                    assert_eq!(column(&u, c), uc, "ũ' (n = {n}, NL = {NL})");
-                    assert_eq!(column(&w, c), wc, "w̃' (n = {n}, NL = {NL})");
+                    assert_eq!(column(u, c), uc, "ũ' (n = {n}, NL = {NL})");
+                    assert_eq!(column(w, c), wc, "w̃' (n = {n}, NL = {NL})");
                 }
                 let (mut mu, mut cw) = (vec![0.0; n], vec![0.0; n]);
                 mass.matvec(&uc, &mut mu);
@@ -310,7 +366,7 @@ mod tests {
                 let mut want: Vec<f64> = (0..n).map(|i| su * mu[i] + sw * cw[i]).collect();
                 ldlt.solve_in_place(&mut want);
                 let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                for (i, (got, want)) in column(&b, c).iter().zip(&want).enumerate() {
+                for (i, (got, want)) in column(b, c).iter().zip(&want).enumerate() {
                     assert!(
                         (got - want).abs() <= 1e-12 * scale,
                         "row {i}: {got} against {want} (n = {n}, NL = {NL}, advance {advance})"

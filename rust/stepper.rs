@@ -230,9 +230,6 @@ struct BlockScratch {
     lam: Vec<Lane>,
     /// output values of a recorded step, `[output * nl + l]`
     out: Vec<Lane>,
-    /// track: `D R⁻¹ b` (the scaled forward sweep's `ŷ`) after the fused pass, `x_t⁰` after the
-    /// backward sweep
-    rhs_t: LaneVec,
     /// vehicle history `b_v`
     rhs_v: Vec<Lane>,
     /// vehicle: `x_v⁰`, then the new displacement
@@ -258,7 +255,6 @@ impl BlockScratch {
             r: vec![ZERO_LANE; nw * nl],
             lam: vec![ZERO_LANE; nw * nl],
             out: vec![ZERO_LANE; stepper.outputs.len() * nl],
-            rhs_t: LaneVec::zeros(nt * nl),
             rhs_v: vec![ZERO_LANE; nv * nl],
             xv0: vec![ZERO_LANE; nv * nl],
             gap: vec![ZERO_LANE; nw],
@@ -470,9 +466,10 @@ impl<'s> Stepper<'s> {
         &self,
         n: usize,
         s: &mut BlockScratch,
+        xt0: &[Lane],
         lam_max: &mut Row<NL>,
     ) -> Result<()> {
-        let (xv0, xt0, r, g) = (&s.xv0, &s.rhs_t, &s.r, &mut s.gap);
+        let (xv0, r, g) = (&s.xv0, &s.r, &mut s.gap);
         let (contacts, sinv) = (s.contacts.as_ref(), &s.schur_inv);
         let nw = g.len();
         for l in 0..NL {
@@ -550,24 +547,12 @@ impl<'s> Stepper<'s> {
         }
     }
 
-    /// The fused track pass (see [`HistoryOperator`]) on a block's history `(u, w)`.
+    /// The fused track pass (see [`HistoryOperator`]) on a block's track rows `[ũ | w̃ | b]`.
     #[inline(always)]
-    fn track_pass<const NL: usize>(
-        &self,
-        advance: bool,
-        u: &mut [Lane],
-        w: &mut [Lane],
-        rhs: &mut [Lane],
-    ) {
+    fn track_pass<const NL: usize>(&self, advance: bool, rows: &mut [Lane]) {
         if let Some(t) = &self.track {
-            t.history.pass::<NL>(
-                &self.newmark,
-                advance,
-                rows_mut(u),
-                rows_mut(w),
-                rows_mut(rhs),
-                &t.factor,
-            );
+            t.history
+                .pass::<NL>(&self.newmark, advance, rows_mut(rows), &t.factor);
         }
     }
 
@@ -656,9 +641,12 @@ impl<'s> Stepper<'s> {
         let mut guard = DivergenceGuard::<NL>::new();
 
         self.record_start::<NL>(&mut st, rest, input, rec, &mut s);
-        let (mut u, mut w) = self.history_form(&mut st);
+        // the track rows [ũ | w̃ | b] (b: `ŷ` after the fused pass, `x_t⁰` after the backward
+        // sweep, then `x_t`)
+        let mut track = self.history_form(&mut st);
+        let nt = self.nt * NL;
         // history of the first step; later ones come out of the fused update
-        self.track_pass::<NL>(false, &mut u, &mut w, &mut s.rhs_t);
+        self.track_pass::<NL>(false, &mut track);
 
         for n in 1..=self.sys.run.n_steps {
             // predictor: the uncoupled solves x⁰ (the track's forward sweep was done in the
@@ -666,33 +654,34 @@ impl<'s> Stepper<'s> {
             self.contact_coupling(n, &mut s)?;
             self.vehicle.predict::<NL>(&st, &mut s.rhs_v, &mut s.xv0);
             if let Some(t) = &self.track {
-                t.factor.backward_rows::<NL>(rows_mut(&mut s.rhs_t));
+                t.factor.backward_rows::<NL>(rows_mut(&mut track[2 * nt..]));
             }
 
             // contact: the exact wheel–rail forces
             input.irregularity(n, &mut s.r);
             guard.note_irregularity(&s.r);
-            self.solve_contact_forces::<NL>(n, &mut s, &mut guard.lam_max)?;
+            self.solve_contact_forces::<NL>(n, &mut s, &track[2 * nt..], &mut guard.lam_max)?;
 
             // corrector: x = x⁰ + correction; x_t = x_t⁰ + Σ_j Y_j λ_j over the wheels' ranges,
             // then the fused pass moves the history to x_t and forms the next step's
             self.vehicle.correct::<NL>(&s.lam, &mut s.xv0);
             if s.contacts.is_some() {
                 s.wheels
-                    .add_correction::<NL>(&s.lam, rows_mut(&mut s.rhs_t));
+                    .add_correction::<NL>(&s.lam, rows_mut(&mut track[2 * nt..]));
             }
             let record = n % every == 0;
             if record {
                 // the pass overwrites x_t and u: the observed DOFs keep what they need first
-                s.observed.capture::<NL>(rows(&s.rhs_t), rows(&u));
+                s.observed
+                    .capture::<NL>(rows(&track[2 * nt..]), rows(&track[..nt]));
             }
-            self.track_pass::<NL>(true, &mut u, &mut w, &mut s.rhs_t);
+            self.track_pass::<NL>(true, &mut track);
             nm.advance(&mut st.xv, &mut st.vv, &mut st.av, &s.xv0);
 
             // record
             rec.contact_forces(n, &s.lam);
             if record {
-                s.observed.finish(&w, &nm);
+                s.observed.finish(&track[nt..2 * nt], &nm);
                 self.outputs.evaluate(&st, &s.observed, &s.lam, &mut s.out);
                 rec.record(n / every, &s.out);
             }
@@ -727,18 +716,26 @@ impl<'s> Stepper<'s> {
         rec.record(0, &s.out);
     }
 
-    /// The track state in history form `(u, w)`, in place of `(x, v)` (the acceleration is
-    /// dropped).
+    /// The track rows of the fused pass, `[ũ | w̃ | b]`: the state in history form `(ũ, w̃)`,
+    /// in place of `(x, v)` (the acceleration is dropped), and `b` zero.
     #[inline(always)]
-    fn history_form(&self, st: &mut BlockState) -> (LaneVec, LaneVec) {
+    fn history_form(&self, st: &mut BlockState) -> LaneVec {
         let nm = self.newmark;
-        let (mut u, mut w) = (std::mem::take(&mut st.xt), std::mem::take(&mut st.vt));
+        let nt = st.xt.len();
+        let mut track = LaneVec::zeros(3 * nt);
+        let (u, w) = track.split_at_mut(nt);
+        let (x, v) = (std::mem::take(&mut st.xt), std::mem::take(&mut st.vt));
         let at = std::mem::take(&mut st.at);
-        for ((u, w), a) in u.iter_mut().zip(w.iter_mut()).zip(at.iter()) {
+        for (((u, w), (x, v)), a) in u
+            .iter_mut()
+            .zip(&mut w[..nt])
+            .zip(x.iter().zip(v.iter()))
+            .zip(at.iter())
+        {
             for q in 0..LANES {
-                (u[q], w[q]) = nm.history_of_state(u[q], w[q], a[q]);
+                (u[q], w[q]) = nm.history_of_state(x[q], v[q], a[q]);
             }
         }
-        (u, w)
+        track
     }
 }
