@@ -27,8 +27,10 @@ The same algorithm as the core, written the way a careful numpy/scipy user would
 * the core's default ``steady`` start (the coupled harmonic state with the contacts frozen at t = 0,
   at Newmark's discrete frequency; banded complex LU per frequency), or ``rest``.
 
-It prints its wall time (worker start-up included), the wall time of ``pt.pem`` on the same case in
-the same process, their ratio, and the difference of the pseudo responses (must be round-off:
+It prints its wall time (worker start-up included), the wall times of ``pt.pem`` on the same case in
+the same process (``--core-runs``, default 3: one run before the reference and the rest after,
+since the reference's minutes average the host's other load and one short run samples a moment of
+it), the ratio to their median, and the difference of the pseudo responses (must be round-off:
 < 1e-8 of each output's peak). ``--workers 1`` marches in this process with the BLAS library's
 default thread count. ``--n-freq 16`` is a quick check; the default 200 is the paper base case.
 """
@@ -39,6 +41,7 @@ import argparse
 import dataclasses
 import multiprocessing as mp
 import os
+import statistics
 import sys
 import time
 import warnings
@@ -286,9 +289,14 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=None, help="threads of pt.pem (default: all cores)")
     ap.add_argument("--start", choices=("steady", "rest"), default="steady", help="start of both runs")
     ap.add_argument("--workers", type=int, default=2, help="processes of the reference (default: 2)")
+    ap.add_argument(
+        "--core-runs", type=int, default=3, help="runs of pt.pem: one before the reference, the rest after (default: 3)"
+    )
     args = ap.parse_args()
     if args.workers < 1:
         ap.error("--workers must be at least 1")
+    if args.core_runs < 1:
+        ap.error("--core-runs must be at least 1")
     warnings.simplefilter("ignore", UserWarning)  # the German spectrum's validity band note
 
     case = paper_case(args.n_freq, args.start)
@@ -308,16 +316,30 @@ def main() -> None:
         f"pt.pem threads: {args.threads or 'all'}"
     )
 
-    t0 = time.perf_counter()
-    res = pt.pem(case, outputs=list(OUTPUTS), threads=args.threads)
-    t_core = time.perf_counter() - t0
+    def core_run() -> tuple[pt.PemResult, float]:
+        t0 = time.perf_counter()
+        r = pt.pem(case, outputs=list(OUTPUTS), threads=args.threads)
+        return r, time.perf_counter() - t0
+
+    # the reference's long run averages the host's other load over its minutes; one short core
+    # run samples a moment of it: the core runs before and after the reference, and the ratio
+    # takes their median
+    res, t_first = core_run()
     t0 = time.perf_counter()
     want = reference_pem(case, args.workers)
     t_ref = time.perf_counter() - t0
+    t_core = [t_first] + [core_run()[1] for _ in range(args.core_runs - 1)]
+    median = statistics.median(t_core)
 
     print(f"numpy/scipy reference: {t_ref:9.3f} s")
-    print(f"pt.pem               : {t_core:9.3f} s  (core's own wall_time {res.wall_time:.3f} s)")
-    print(f"ratio reference / pt.pem: {t_ref / t_core:.1f}x")
+    print(
+        f"pt.pem               : {median:9.3f} s median of {len(t_core)} runs, one before and "
+        f"{len(t_core) - 1} after the reference ({', '.join(f'{t:.3f}' for t in t_core)} s)"
+    )
+    print(
+        f"ratio reference / pt.pem: {t_ref / median:.1f}x (median; "
+        f"{t_ref / max(t_core):.1f}x–{t_ref / min(t_core):.1f}x over the runs)"
+    )
     print(f"{'output':24s} {'max|diff|/peak':>15s} {'worst per-frequency':>20s}")
     ok = True
     for name in OUTPUTS:
