@@ -468,7 +468,7 @@ impl RowPairs {
             debug_assert!((j as usize) < far_rows.len());
             // SAFETY: `build` kept far rows inside the profile: forward, `j < 2k`, the rows
             // solved before the pair (`far_rows`); backward, `j ≤ last[i] − (i + 2) < n − (i + 2)`,
-            // the rows after `i + 1` (`backward_rows` splits at `i + 1`, so `x` has `n` rows)
+            // the rows after `i + 1` (`backward_rows` splits at `i + 1`, so `x` has at least `n` rows)
             let xj = unsafe { far_rows.get_unchecked(j as usize) };
             eliminate_pair(c, xj, &mut a, &mut b);
         }
@@ -584,8 +584,8 @@ impl BandedCholesky {
     }
 
     /// Forward rows `2k` and `2k + 1` of the scaled sweep as a pair (see [`RowPairs`]), from
-    /// their `b̂` rows (`rows`) into `x`: rows `< 2k` of `x` must hold `ŷ` already. Lets a caller
-    /// that produces `b̂` row by row sweep as it goes, without storing it first.
+    /// their `b̂` rows (`rows`) into `x`: rows `< 2k` of `x` must hold `ŷ` already. (The track's
+    /// fused history pass runs the same terms in its own loop: [`Self::forward_pair_terms`].)
     #[inline(always)]
     pub fn forward_pair<const NL: usize>(
         &self,

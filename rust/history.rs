@@ -66,11 +66,11 @@ impl Csr {
 /// uncoupled solve with the contact correction added), and the *next* step's rows of `ŷ` are
 /// formed a node pair at a time once all their neighbours are moved. A pair's products with `ũ`
 /// (`M`), with `w̃` (`C`) and its forward sweep (the earlier rows of `ŷ`) are one list of terms
-/// over the buffer ([`PassPairs`]), run in one loop into the pair's two accumulators, so that a
-/// pair costs one loop, not three. The state is read once a step. The pairs multiply on the union
-/// of the two rows' patterns (a pair whose second row has no `C` entries multiplies those as the
-/// first row alone): 1.17 × `nnz(M) + nnz(C)` multiply-adds on the paper track (the flop counts
-/// report `nnz`, the useful work).
+/// over the buffer ([`PassPairs`]), run in one loop into the pair's two accumulators (three loops
+/// for a pair with lone terms), where they were three loops. The state is read once a step. The
+/// pairs multiply on the union of the two rows' patterns (a pair whose second row of `M` or of
+/// `C` is empty multiplies that matrix's terms as the first row alone): 1.17 × `nnz(M) + nnz(C)`
+/// multiply-adds on the paper track (the flop counts report `nnz`, the useful work).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct HistoryOperator {
     /// `nnz(M) + nnz(C)`, the useful multiply-adds of a row of `b` summed over the rows
@@ -88,9 +88,11 @@ pub(crate) struct HistoryOperator {
 /// `ŷ_2k+1 −= link · ŷ_2k`.
 ///
 /// Terms `[start[k], lone_start[k])` feed both rows; `[lone_start[k], lone_end[k])` the first
-/// row alone (the `C` terms of a pair whose second row has no `C` entry: the dampers of slab
-/// and roadbed act on their displacements only, so `C` has no rotation rows there), and
-/// `[lone_end[k], start[k + 1])` both rows again. A pair without lone terms is one loop.
+/// row alone (the terms of a matrix whose second row in the pair is empty: the dampers of slab
+/// and roadbed act on their displacements only, so `C` has no rotation rows there; with `n` odd
+/// the last pair has no second row), and `[lone_end[k], start[k + 1])` both rows again (lone
+/// terms are contiguous: `M`'s, `C`'s or both, before the sweep's). A pair without lone terms is
+/// one loop.
 #[derive(Clone, Debug, Default)]
 struct PassPairs {
     start: Vec<usize>,
@@ -114,6 +116,7 @@ unsafe fn accumulate_terms<const NL: usize, const BOTH: bool>(
     b: &mut Row<NL>,
 ) {
     for (&j, c) in p.row[range.clone()].iter().zip(&p.coef[range]) {
+        debug_assert!((j as usize) < rows.len());
         // SAFETY: the caller's contract
         let x = unsafe { rows.get_unchecked(j as usize) };
         for g in 0..NL {
@@ -166,6 +169,12 @@ impl HistoryOperator {
         nm: &Newmark,
         factor: &BandedCholesky,
     ) -> Self {
+        let n = mass.n();
+        // the terms index the pass buffer of 3 n rows without bounds checks (see `pass`)
+        assert!(
+            damping.n() == n && factor.n() == n,
+            "M, C and the factor of the history pass have one size"
+        );
         let (su, sw) = nm.history_scales();
         let (mut m, mut c) = (Csr::from_band(mass), Csr::from_band(damping));
         for (mat, s) in [(&mut m, su), (&mut c, sw)] {
@@ -176,28 +185,30 @@ impl HistoryOperator {
                     .for_each(|v| *v *= row_scale);
             }
         }
-        let n = mass.n();
         let mut p = PassPairs::default();
         let to_row = |j: usize| u32::try_from(j).expect("track rows fit u32");
+        let lone = |terms: &[(u32, [f64; 2])]| terms.iter().all(|(_, v)| v[1] == 0.0);
         for k in 0..n.div_ceil(2) {
+            let (inertia, damped) = (union_pair(&m, k), union_pair(&c, k));
+            let (lone_m, lone_c) = (lone(&inertia), lone(&damped));
             p.start.push(p.row.len());
-            for (j, v) in union_pair(&m, k) {
-                p.row.push(j);
-                p.coef.push(v);
+            // the lone terms: M's and C's (contiguous, since M's come first), or C's alone
+            let mut lone_range = (None, None);
+            for (offset, terms, is_lone) in [(0, inertia, lone_m), (n, damped, lone_c)] {
+                if is_lone && lone_range.0.is_none() {
+                    lone_range.0 = Some(p.row.len());
+                }
+                for (j, v) in terms {
+                    p.row.push(to_row(offset + j as usize));
+                    p.coef.push(v);
+                }
+                if is_lone {
+                    lone_range.1 = Some(p.row.len());
+                }
             }
-            let damped = union_pair(&c, k);
-            let lone = damped.iter().all(|(_, v)| v[1] == 0.0);
-            if lone {
-                p.lone_start.push(p.row.len());
-            }
-            for (j, v) in damped {
-                p.row.push(to_row(n + j as usize));
-                p.coef.push(v);
-            }
-            p.lone_end.push(p.row.len());
-            if !lone {
-                p.lone_start.push(p.row.len());
-            }
+            let lone_end = lone_range.1.unwrap_or(p.row.len());
+            p.lone_start.push(lone_range.0.unwrap_or(lone_end));
+            p.lone_end.push(lone_end);
             // a whole pair goes through the forward sweep; with n odd the last row alone does,
             // after the pass (`forward_odd_row`)
             let link = if 2 * k + 1 < n {
@@ -222,13 +233,16 @@ impl HistoryOperator {
     }
 
     /// Pair `k` of the pass from the buffer (see [`PassPairs`]).
+    ///
+    /// # Safety
+    /// `rows` must hold the `3 n` rows of the pass buffer (every term indexes one of them).
     #[inline(always)]
-    fn pair<const NL: usize>(&self, k: usize, rows: &[Row<NL>]) -> (Row<NL>, Row<NL>) {
+    unsafe fn pair<const NL: usize>(&self, k: usize, rows: &[Row<NL>]) -> (Row<NL>, Row<NL>) {
         let p = &self.pairs;
         let mut a = [[0.0; LANES]; NL];
         let mut b = [[0.0; LANES]; NL];
         let (s, ls, le, e) = (p.start[k], p.lone_start[k], p.lone_end[k], p.start[k + 1]);
-        // SAFETY: `pass` checked that `rows` has the 3 n rows every term indexes
+        // SAFETY: the caller's contract; the terms index rows `< 3 n` by construction (`new`)
         unsafe {
             if ls == le {
                 accumulate_terms::<NL, true>(p, s..e, rows, &mut a, &mut b);
@@ -247,11 +261,14 @@ impl HistoryOperator {
         (a, b)
     }
 
-    /// With `advance`: moves `(ũ, w̃)` to the new displacements `b` (the uncoupled solve `x⁰`
-    /// with the contact correction already added) and replaces `b` by the next step's history;
-    /// without: just forms it from the current `(ũ, w̃)`. Each pair of rows of `b̂` goes through
-    /// the scaled forward sweep of `factor` as it is formed (rows below them are done by then),
-    /// so `b` leaves holding `ŷ = D R⁻¹ b` and the solve only has its backward sweep left.
+    /// On a block's track rows `rows = [ũ | w̃ | b]` (`3 n` rows, see [`split_rows`]): with
+    /// `advance`, moves `(ũ, w̃)` to the new displacements `b` (the uncoupled solve `x⁰` with the
+    /// contact correction already added) and replaces `b` by the next step's history; without,
+    /// just forms it from the current `(ũ, w̃)`. Each pair of rows of `b̂` goes through the
+    /// scaled forward sweep as it is formed (rows below them are done by then), so `b` leaves
+    /// holding `ŷ = D R⁻¹ b` and the solve only has its backward sweep left. `factor` must be
+    /// the one given to [`Self::new`] (its pair terms are in the operator's; the odd last row of
+    /// the sweep is its own).
     #[inline(always)]
     pub(crate) fn pass<const NL: usize>(
         &self,
@@ -263,11 +280,11 @@ impl HistoryOperator {
         let n = self.n;
         // every term indexes the 3 n rows (see `PassPairs`): the unchecked reads rely on this
         assert_eq!(rows.len(), 3 * n, "the pass buffer holds [ũ | w̃ | b]");
+        debug_assert_eq!(factor.n(), n);
         for i in 0..n + self.reach {
             if advance && i < n {
                 let xn = rows[2 * n + i];
-                let (uw, _) = rows.split_at_mut(2 * n);
-                let (u, w) = uw.split_at_mut(n);
+                let (u, w, _) = split_rows(rows);
                 let (ui, wi) = (&mut u[i], &mut w[i]);
                 for g in 0..NL {
                     for q in 0..LANES {
@@ -278,11 +295,12 @@ impl HistoryOperator {
             if i >= self.reach {
                 let r = i - self.reach;
                 // rows are formed and go through the forward sweep in pairs (2k, 2k + 1)
+                // SAFETY: `rows` holds the 3 n rows (asserted above)
                 if r % 2 == 1 {
-                    let (a, b) = self.pair::<NL>(r / 2, rows);
+                    let (a, b) = unsafe { self.pair::<NL>(r / 2, rows) };
                     (rows[2 * n + r - 1], rows[2 * n + r]) = (a, b);
                 } else if r == n - 1 {
-                    rows[2 * n + r] = self.pair::<NL>(r / 2, rows).0;
+                    rows[2 * n + r] = unsafe { self.pair::<NL>(r / 2, rows) }.0;
                 }
             }
         }
@@ -292,21 +310,21 @@ impl HistoryOperator {
     }
 }
 
+/// A block's track rows in the fused pass's layout: one buffer `[ũ | w̃ | b]` of `3 n` rows
+/// (see [`HistoryOperator`]), as its three parts.
+fn split_rows<const NL: usize>(
+    rows: &mut [Row<NL>],
+) -> (&mut [Row<NL>], &mut [Row<NL>], &mut [Row<NL>]) {
+    let n = rows.len() / 3;
+    let (u, rest) = rows.split_at_mut(n);
+    let (w, b) = rest.split_at_mut(n);
+    (u, w, b)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::banded::random_band as band;
-
-    /// A block's track rows in the fused pass's layout: one buffer `[ũ | w̃ | b]` of `3 n` rows
-    /// (see [`HistoryOperator`]), as its three parts.
-    fn split_rows<const NL: usize>(
-        rows: &mut [Row<NL>],
-    ) -> (&mut [Row<NL>], &mut [Row<NL>], &mut [Row<NL>]) {
-        let n = rows.len() / 3;
-        let (u, rest) = rows.split_at_mut(n);
-        let (w, b) = rest.split_at_mut(n);
-        (u, w, b)
-    }
 
     fn rows<const NL: usize>(n: usize, seed: usize) -> Vec<Row<NL>> {
         (0..n)

@@ -20,7 +20,8 @@
 //!    range), then the fused pass that moves the track's history and forms the next step's;
 //! 4. record: contact forces every step, outputs every `output_every` steps.
 //!
-//! All buffers of a block (`BlockScratch`) are allocated before its first step.
+//! All buffers of a block (`BlockScratch`, and the track rows `[ũ | w̃ | b]` of the fused pass)
+//! are allocated before its first step.
 
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::block::{BlockInput, BlockState, Recorder};
