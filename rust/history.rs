@@ -311,10 +311,8 @@ impl HistoryOperator {
 }
 
 /// A block's track rows in the fused pass's layout: one buffer `[ũ | w̃ | b]` of `3 n` rows
-/// (see [`HistoryOperator`]), as its three parts.
-fn split_rows<const NL: usize>(
-    rows: &mut [Row<NL>],
-) -> (&mut [Row<NL>], &mut [Row<NL>], &mut [Row<NL>]) {
+/// (see [`HistoryOperator`]; rows, or the lanes of rows), as its three parts.
+pub(crate) fn split_rows<T>(rows: &mut [T]) -> (&mut [T], &mut [T], &mut [T]) {
     let n = rows.len() / 3;
     let (u, rest) = rows.split_at_mut(n);
     let (w, b) = rest.split_at_mut(n);
@@ -362,9 +360,8 @@ mod tests {
         let history = HistoryOperator::new(&mass, &damping, &nm, &factor);
         let (su, sw) = nm.history_scales();
         for advance in [false, true] {
-            let mut buffer: Vec<Row<NL>> =
-                [1, 5, 9].iter().flat_map(|&s| rows::<NL>(n, s)).collect();
             let (u0, w0, x0) = (rows::<NL>(n, 1), rows::<NL>(n, 5), rows::<NL>(n, 9));
+            let mut buffer: Vec<Row<NL>> = [u0.as_slice(), &w0, &x0].concat();
             history.pass::<NL>(&nm, advance, &mut buffer, &factor);
             let (u, w, b) = split_rows(&mut buffer);
             factor.backward_rows::<NL>(b);

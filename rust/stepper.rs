@@ -28,7 +28,7 @@ use crate::block::{BlockInput, BlockState, Recorder};
 use crate::contact::Contacts;
 use crate::dense::{band_lu_in_place, band_lu_solve, bandwidth, invert_into, Dense};
 use crate::error::{CoreError, Result};
-use crate::history::HistoryOperator;
+use crate::history::{split_rows, HistoryOperator};
 use crate::influence::{RailInfluence, WheelInfluence};
 use crate::newmark::Newmark;
 use crate::observation::{OutputMap, TrackObservation};
@@ -645,7 +645,6 @@ impl<'s> Stepper<'s> {
         // the track rows [ũ | w̃ | b] (b: `ŷ` after the fused pass, `x_t⁰` after the backward
         // sweep, then `x_t`)
         let mut track = self.history_form(&mut st);
-        let nt = self.nt * NL;
         // history of the first step; later ones come out of the fused update
         self.track_pass::<NL>(false, &mut track);
 
@@ -655,26 +654,32 @@ impl<'s> Stepper<'s> {
             self.contact_coupling(n, &mut s)?;
             self.vehicle.predict::<NL>(&st, &mut s.rhs_v, &mut s.xv0);
             if let Some(t) = &self.track {
-                t.factor.backward_rows::<NL>(rows_mut(&mut track[2 * nt..]));
+                t.factor
+                    .backward_rows::<NL>(rows_mut(split_rows(&mut track).2));
             }
 
             // contact: the exact wheel–rail forces
             input.irregularity(n, &mut s.r);
             guard.note_irregularity(&s.r);
-            self.solve_contact_forces::<NL>(n, &mut s, &track[2 * nt..], &mut guard.lam_max)?;
+            self.solve_contact_forces::<NL>(
+                n,
+                &mut s,
+                split_rows(&mut track).2,
+                &mut guard.lam_max,
+            )?;
 
             // corrector: x = x⁰ + correction; x_t = x_t⁰ + Σ_j Y_j λ_j over the wheels' ranges,
             // then the fused pass moves the history to x_t and forms the next step's
             self.vehicle.correct::<NL>(&s.lam, &mut s.xv0);
             if s.contacts.is_some() {
                 s.wheels
-                    .add_correction::<NL>(&s.lam, rows_mut(&mut track[2 * nt..]));
+                    .add_correction::<NL>(&s.lam, rows_mut(split_rows(&mut track).2));
             }
             let record = n % every == 0;
             if record {
                 // the pass overwrites x_t and u: the observed DOFs keep what they need first
-                s.observed
-                    .capture::<NL>(rows(&track[2 * nt..]), rows(&track[..nt]));
+                let (u, _, x) = split_rows(&mut track);
+                s.observed.capture::<NL>(rows(x), rows(u));
             }
             self.track_pass::<NL>(true, &mut track);
             nm.advance(&mut st.xv, &mut st.vv, &mut st.av, &s.xv0);
@@ -682,7 +687,7 @@ impl<'s> Stepper<'s> {
             // record
             rec.contact_forces(n, &s.lam);
             if record {
-                s.observed.finish(&track[nt..2 * nt], &nm);
+                s.observed.finish(split_rows(&mut track).1, &nm);
                 self.outputs.evaluate(&st, &s.observed, &s.lam, &mut s.out);
                 rec.record(n / every, &s.out);
             }
@@ -722,14 +727,13 @@ impl<'s> Stepper<'s> {
     #[inline(always)]
     fn history_form(&self, st: &mut BlockState) -> LaneVec {
         let nm = self.newmark;
-        let nt = st.xt.len();
-        let mut track = LaneVec::zeros(3 * nt);
-        let (u, w) = track.split_at_mut(nt);
+        let mut track = LaneVec::zeros(3 * st.xt.len());
+        let (u, w, _) = split_rows(&mut track);
         let (x, v) = (std::mem::take(&mut st.xt), std::mem::take(&mut st.vt));
         let at = std::mem::take(&mut st.at);
         for (((u, w), (x, v)), a) in u
             .iter_mut()
-            .zip(&mut w[..nt])
+            .zip(w.iter_mut())
             .zip(x.iter().zip(v.iter()))
             .zip(at.iter())
         {
