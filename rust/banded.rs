@@ -423,10 +423,48 @@ pub struct BandedCholesky {
 #[derive(Clone, Debug, Default)]
 struct RowPairs {
     start: Vec<usize>,
-    row: Vec<u32>,
-    far: Vec<[f64; 2]>,
+    far: Vec<PairTerm>,
     newest: Vec<[f64; 2]>,
     link: Vec<f64>,
+}
+
+/// One term of a pair of rows: `[coefficient in the first row, in the second]` times row
+/// `row()` of a buffer of rows. The row is held as its byte offset in a buffer of one-lane
+/// rows, so that in a buffer of `NL` lanes a row is at `NL` times it: one scaled index in the
+/// innermost loops instead of a multiply by the row's size, and one stream for row and
+/// coefficients.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PairTerm {
+    pub(crate) coef: [f64; 2],
+    lane_offset: u32,
+}
+
+impl PairTerm {
+    pub(crate) fn new(row: usize, coef: [f64; 2]) -> Self {
+        let lane_offset = row
+            .checked_mul(size_of::<Lane>())
+            .and_then(|b| u32::try_from(b).ok())
+            .expect("a pair term's row offset fits u32");
+        PairTerm { coef, lane_offset }
+    }
+
+    pub(crate) fn row(&self) -> usize {
+        self.lane_offset as usize / size_of::<Lane>()
+    }
+
+    /// The term's row of `rows`, unchecked.
+    ///
+    /// # Safety
+    /// `self.row() < rows.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn row_in<'a, const NL: usize>(
+        &self,
+        rows: &'a [[Lane; NL]],
+    ) -> &'a [Lane; NL] {
+        debug_assert!(self.row() < rows.len());
+        // SAFETY: the caller's contract; row `j` of `NL` lanes starts at `NL · j · size_of::<Lane>()`
+        unsafe { &*rows.as_ptr().byte_add(self.lane_offset as usize * NL) }
+    }
 }
 
 impl RowPairs {
@@ -440,10 +478,11 @@ impl RowPairs {
         for k in 0..n_pairs {
             let (far, newest, link) = pair(k);
             p.start.push(p.far.len());
-            for (j, c) in far.into_iter().filter(|(_, c)| c[0] != 0.0 || c[1] != 0.0) {
-                p.row.push(j as u32);
-                p.far.push(c);
-            }
+            p.far.extend(
+                far.into_iter()
+                    .filter(|(_, c)| c[0] != 0.0 || c[1] != 0.0)
+                    .map(|(j, c)| PairTerm::new(j, c)),
+            );
             p.newest.push(newest);
             p.link.push(link);
         }
@@ -464,13 +503,12 @@ impl RowPairs {
     ) -> ([Lane; NL], [Lane; NL]) {
         let (mut a, mut b) = rows;
         let range = self.start[k]..self.start[k + 1];
-        for (c, &j) in self.far[range.clone()].iter().zip(&self.row[range]) {
-            debug_assert!((j as usize) < far_rows.len());
+        for t in &self.far[range] {
             // SAFETY: `build` kept far rows inside the profile: forward, `j < 2k`, the rows
             // solved before the pair (`far_rows`); backward, `j ≤ last[i] − (i + 2) < n − (i + 2)`,
             // the rows after `i + 1` (`backward_rows` splits at `i + 1`, so `x` has at least `n` rows)
-            let xj = unsafe { far_rows.get_unchecked(j as usize) };
-            eliminate_pair(c, xj, &mut a, &mut b);
+            let xj = unsafe { t.row_in(far_rows) };
+            eliminate_pair(&t.coef, xj, &mut a, &mut b);
         }
         if let Some(xj) = newest {
             eliminate_pair(&self.newest[k], xj, &mut a, &mut b);
@@ -607,11 +645,9 @@ impl BandedCholesky {
     /// `ŷ_2k+1 = b̂_2k+1 − Σ c₁ ŷ_j − link · ŷ_2k`: the operations of [`Self::forward_pair`].
     pub(crate) fn forward_pair_terms(&self, k: usize) -> (Vec<(usize, [f64; 2])>, f64) {
         let p = &self.forward_pairs;
-        let range = p.start[k]..p.start[k + 1];
-        let mut terms: Vec<(usize, [f64; 2])> = p.row[range.clone()]
+        let mut terms: Vec<(usize, [f64; 2])> = p.far[p.start[k]..p.start[k + 1]]
             .iter()
-            .zip(&p.far[range])
-            .map(|(&j, &c)| (j as usize, c))
+            .map(|t| (t.row(), t.coef))
             .collect();
         if k > 0 {
             terms.push((2 * k - 1, p.newest[k]));

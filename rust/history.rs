@@ -2,7 +2,7 @@
 //! update of the scaled history pair `(ũ, w̃)` (see [`crate::newmark`] for the history form)
 //! and the scaled forward sweep of the track solve (see [`BandedCholesky`]).
 
-use crate::banded::{BandedCholesky, SymBanded};
+use crate::banded::{BandedCholesky, PairTerm, SymBanded};
 use crate::newmark::Newmark;
 use crate::scalar::{Row, LANES};
 
@@ -98,15 +98,14 @@ struct PassPairs {
     start: Vec<usize>,
     lone_start: Vec<usize>,
     lone_end: Vec<usize>,
-    row: Vec<u32>,
-    coef: Vec<[f64; 2]>,
+    terms: Vec<PairTerm>,
     link: Vec<f64>,
 }
 
 /// `a += c₀ x`, and with `BOTH` also `b += c₁ x`, over terms (rows of `rows`) `range`.
 ///
 /// # Safety
-/// Every `row[range]` must index `rows` (checked once a pass: see [`HistoryOperator::pass`]).
+/// Every term of `range` must index `rows` (checked once a pass: see [`HistoryOperator::pass`]).
 #[inline(always)]
 unsafe fn accumulate_terms<const NL: usize, const BOTH: bool>(
     p: &PassPairs,
@@ -115,10 +114,10 @@ unsafe fn accumulate_terms<const NL: usize, const BOTH: bool>(
     a: &mut Row<NL>,
     b: &mut Row<NL>,
 ) {
-    for (&j, c) in p.row[range.clone()].iter().zip(&p.coef[range]) {
-        debug_assert!((j as usize) < rows.len());
+    for t in &p.terms[range] {
+        let c = t.coef;
         // SAFETY: the caller's contract
-        let x = unsafe { rows.get_unchecked(j as usize) };
+        let x = unsafe { t.row_in(rows) };
         for g in 0..NL {
             for q in 0..LANES {
                 a[g][q] = c[0].mul_add(x[g][q], a[g][q]);
@@ -186,27 +185,25 @@ impl HistoryOperator {
             }
         }
         let mut p = PassPairs::default();
-        let to_row = |j: usize| u32::try_from(j).expect("track rows fit u32");
         let lone = |terms: &[(u32, [f64; 2])]| terms.iter().all(|(_, v)| v[1] == 0.0);
         for k in 0..n.div_ceil(2) {
             let (inertia, damped) = (union_pair(&m, k), union_pair(&c, k));
             let (lone_m, lone_c) = (lone(&inertia), lone(&damped));
-            p.start.push(p.row.len());
+            p.start.push(p.terms.len());
             // the lone terms: M's and C's (contiguous, since M's come first), or C's alone
             let mut lone_range = (None, None);
             for (offset, terms, is_lone) in [(0, inertia, lone_m), (n, damped, lone_c)] {
                 if is_lone && lone_range.0.is_none() {
-                    lone_range.0 = Some(p.row.len());
+                    lone_range.0 = Some(p.terms.len());
                 }
                 for (j, v) in terms {
-                    p.row.push(to_row(offset + j as usize));
-                    p.coef.push(v);
+                    p.terms.push(PairTerm::new(offset + j as usize, v));
                 }
                 if is_lone {
-                    lone_range.1 = Some(p.row.len());
+                    lone_range.1 = Some(p.terms.len());
                 }
             }
-            let lone_end = lone_range.1.unwrap_or(p.row.len());
+            let lone_end = lone_range.1.unwrap_or(p.terms.len());
             p.lone_start.push(lone_range.0.unwrap_or(lone_end));
             p.lone_end.push(lone_end);
             // a whole pair goes through the forward sweep; with n odd the last row alone does,
@@ -214,8 +211,7 @@ impl HistoryOperator {
             let link = if 2 * k + 1 < n {
                 let (terms, link) = factor.forward_pair_terms(k);
                 for (j, c) in terms {
-                    p.row.push(to_row(2 * n + j));
-                    p.coef.push([-c[0], -c[1]]);
+                    p.terms.push(PairTerm::new(2 * n + j, [-c[0], -c[1]]));
                 }
                 link
             } else {
@@ -223,7 +219,7 @@ impl HistoryOperator {
             };
             p.link.push(link);
         }
-        p.start.push(p.row.len());
+        p.start.push(p.terms.len());
         HistoryOperator {
             nnz: m.val.len() + c.val.len(),
             n,
