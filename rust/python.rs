@@ -26,6 +26,7 @@ use pyo3::exceptions::{
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use std::sync::mpsc::RecvTimeoutError;
 use std::time::Duration;
 
 create_exception!(
@@ -320,9 +321,14 @@ fn run_detached<T: Send>(
     let mut reported = (u64::MAX, u64::MAX);
     let result = py.detach(|| {
         std::thread::scope(|scope| {
-            let handle = scope.spawn(|| {
+            // the worker's end (its sender dropped, whether it returns or panics) wakes this
+            // thread at once: a sleep between polls would add up to a poll interval to every run
+            let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
+            let (pool, progress) = (&pool, &progress);
+            let handle = scope.spawn(move || {
+                let _done = done_tx;
                 std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    pool.install(|| work(&progress))
+                    pool.install(|| work(progress))
                 }))
                 .unwrap_or_else(|panic| {
                     let what = panic
@@ -333,8 +339,9 @@ fn run_detached<T: Send>(
                     Err(CoreError::Internal(what))
                 })
             });
-            while !handle.is_finished() {
-                std::thread::sleep(Duration::from_millis(50));
+            while let Err(RecvTimeoutError::Timeout) =
+                done_rx.recv_timeout(Duration::from_millis(50))
+            {
                 Python::attach(|py| {
                     if interrupt.is_some() {
                         return;
