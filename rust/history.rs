@@ -87,19 +87,26 @@ pub(crate) struct HistoryOperator {
 /// (negated coefficients, far rows ascending, the newest row last), and then
 /// `ŷ_2k+1 −= link · ŷ_2k`.
 ///
-/// Terms `[start[k], lone_start[k])` feed both rows; `[lone_start[k], lone_end[k])` the first
-/// row alone (the terms of a matrix whose second row in the pair is empty: the dampers of slab
-/// and roadbed act on their displacements only, so `C` has no rotation rows there; with `n` odd
-/// the last pair has no second row), and `[lone_end[k], start[k + 1])` both rows again (lone
-/// terms are contiguous: `M`'s, `C`'s or both, before the sweep's). A pair without lone terms is
-/// one loop.
+/// A pair's terms are `terms[span.start..span.end]` (see [`PairSpan`]).
 #[derive(Clone, Debug, Default)]
 struct PassPairs {
-    start: Vec<usize>,
-    lone_start: Vec<usize>,
-    lone_end: Vec<usize>,
+    spans: Vec<PairSpan>,
     terms: Vec<PairTerm>,
-    link: Vec<f64>,
+}
+
+/// Where pair `k`'s terms are, and its link: terms `[start, lone_start)` feed both rows;
+/// `[lone_start, lone_end)` the first row alone (the terms of a matrix whose second row in the
+/// pair is empty: the dampers of slab and roadbed act on their displacements only, so `C` has no
+/// rotation rows there; with `n` odd the last pair has no second row), and `[lone_end, end)`
+/// both rows again (lone terms are contiguous: `M`'s, `C`'s or both, before the sweep's). A pair
+/// without lone terms is one loop. (One record a pair: the pass reads one place per pair.)
+#[derive(Clone, Copy, Debug)]
+struct PairSpan {
+    start: u32,
+    lone_start: u32,
+    lone_end: u32,
+    end: u32,
+    link: f64,
 }
 
 /// `a += c₀ x`, and with `BOTH` also `b += c₁ x`, over terms (rows of `rows`) `range`.
@@ -186,10 +193,11 @@ impl HistoryOperator {
         }
         let mut p = PassPairs::default();
         let lone = |terms: &[(u32, [f64; 2])]| terms.iter().all(|(_, v)| v[1] == 0.0);
+        let at = |i: usize| u32::try_from(i).expect("the pass's terms fit u32 indices");
         for k in 0..n.div_ceil(2) {
             let (inertia, damped) = (union_pair(&m, k), union_pair(&c, k));
             let (lone_m, lone_c) = (lone(&inertia), lone(&damped));
-            p.start.push(p.terms.len());
+            let start = p.terms.len();
             // the lone terms: M's and C's (contiguous, since M's come first), or C's alone
             let mut lone_range = (None, None);
             for (offset, terms, is_lone) in [(0, inertia, lone_m), (n, damped, lone_c)] {
@@ -204,8 +212,7 @@ impl HistoryOperator {
                 }
             }
             let lone_end = lone_range.1.unwrap_or(p.terms.len());
-            p.lone_start.push(lone_range.0.unwrap_or(lone_end));
-            p.lone_end.push(lone_end);
+            let lone_start = lone_range.0.unwrap_or(lone_end);
             // a whole pair goes through the forward sweep; with n odd the last row alone does,
             // after the pass (`forward_odd_row`)
             let link = if 2 * k + 1 < n {
@@ -217,9 +224,14 @@ impl HistoryOperator {
             } else {
                 0.0
             };
-            p.link.push(link);
+            p.spans.push(PairSpan {
+                start: at(start),
+                lone_start: at(lone_start),
+                lone_end: at(lone_end),
+                end: at(p.terms.len()),
+                link,
+            });
         }
-        p.start.push(p.terms.len());
         HistoryOperator {
             nnz: m.val.len() + c.val.len(),
             n,
@@ -237,7 +249,13 @@ impl HistoryOperator {
         let p = &self.pairs;
         let mut a = [[0.0; LANES]; NL];
         let mut b = [[0.0; LANES]; NL];
-        let (s, ls, le, e) = (p.start[k], p.lone_start[k], p.lone_end[k], p.start[k + 1]);
+        let span = p.spans[k];
+        let (s, ls, le, e) = (
+            span.start as usize,
+            span.lone_start as usize,
+            span.lone_end as usize,
+            span.end as usize,
+        );
         // SAFETY: the caller's contract; the terms index rows `< 3 n` by construction (`new`)
         unsafe {
             if ls == le {
@@ -248,7 +266,7 @@ impl HistoryOperator {
                 accumulate_terms::<NL, true>(p, le..e, rows, &mut a, &mut b);
             }
         }
-        let link = -p.link[k];
+        let link = -span.link;
         for g in 0..NL {
             for q in 0..LANES {
                 b[g][q] = link.mul_add(a[g][q], b[g][q]);
@@ -279,9 +297,16 @@ impl HistoryOperator {
         debug_assert_eq!(factor.n(), n);
         for i in 0..n + self.reach {
             if advance && i < n {
-                let xn = rows[2 * n + i];
-                let (u, w, _) = split_rows(rows);
-                let (ui, wi) = (&mut u[i], &mut w[i]);
+                // SAFETY: `rows` holds the 3 n rows (asserted above) and i < n: rows i, n + i
+                // and 2 n + i are in it and distinct
+                let (ui, wi, xn) = unsafe {
+                    let base = rows.as_mut_ptr();
+                    (
+                        &mut *base.add(i),
+                        &mut *base.add(n + i),
+                        *base.add(2 * n + i),
+                    )
+                };
                 for g in 0..NL {
                     for q in 0..LANES {
                         (ui[g][q], wi[g][q]) = nm.advance_history(xn[g][q], ui[g][q], wi[g][q]);
@@ -292,11 +317,15 @@ impl HistoryOperator {
                 let r = i - self.reach;
                 // rows are formed and go through the forward sweep in pairs (2k, 2k + 1)
                 // SAFETY: `rows` holds the 3 n rows (asserted above)
+                // and r < n, so rows 2 n + r − 1 and 2 n + r are in it
                 if r % 2 == 1 {
-                    let (a, b) = unsafe { self.pair::<NL>(r / 2, rows) };
-                    (rows[2 * n + r - 1], rows[2 * n + r]) = (a, b);
+                    unsafe {
+                        let (a, b) = self.pair::<NL>(r / 2, rows);
+                        *rows.get_unchecked_mut(2 * n + r - 1) = a;
+                        *rows.get_unchecked_mut(2 * n + r) = b;
+                    }
                 } else if r == n - 1 {
-                    rows[2 * n + r] = unsafe { self.pair::<NL>(r / 2, rows) }.0;
+                    unsafe { *rows.get_unchecked_mut(2 * n + r) = self.pair::<NL>(r / 2, rows).0 };
                 }
             }
         }
