@@ -660,14 +660,24 @@ impl BandedCholesky {
     #[inline(always)]
     pub fn backward_rows<const NL: usize>(&self, x: &mut [[Lane; NL]]) {
         let n = self.n;
+        let len = x.len();
+        assert!(len >= n, "the backward sweep solves n rows");
+        let base = x.as_mut_ptr();
         for k in 0..n / 2 {
             let (a, b) = (n - 1 - 2 * k, n - 2 - 2 * k);
-            let (head, tail) = x.split_at_mut(a + 1);
-            let (hb, ha) = head.split_at_mut(a);
-            let far = tail.get(1..).unwrap_or(&[]);
-            (ha[0], hb[b]) = self
-                .backward_pairs
-                .solve::<NL>(k, (ha[0], hb[b]), far, tail.first());
+            // SAFETY: b < a < n ≤ len, so rows a and b are in `x`; the far rows are those after
+            // a + 1 and the newest row a + 1 (absent for a = n − 1), all after a: the references
+            // into them end before rows a and b are written
+            unsafe {
+                let far_start = (a + 2).min(len);
+                let far =
+                    std::slice::from_raw_parts(base.add(far_start).cast_const(), len - far_start);
+                let newest = (a + 1 < len).then(|| &*base.add(a + 1));
+                let (ra, rb) =
+                    self.backward_pairs
+                        .solve::<NL>(k, (*base.add(a), *base.add(b)), far, newest);
+                (*base.add(a), *base.add(b)) = (ra, rb);
+            }
         }
         if n % 2 == 1 {
             let u = &self.odd_backward;
