@@ -452,6 +452,10 @@ impl PairTerm {
         self.lane_offset as usize / size_of::<Lane>()
     }
 
+    pub(crate) fn offset(&self) -> u32 {
+        self.lane_offset
+    }
+
     /// The term's row of `rows`, unchecked.
     ///
     /// # Safety

@@ -68,9 +68,12 @@ impl Csr {
 /// (`M`), with `w̃` (`C`) and its forward sweep (the earlier rows of `ŷ`) are one list of terms
 /// over the buffer ([`PassPairs`]), run in one loop into the pair's two accumulators (three loops
 /// for a pair with lone terms), where they were three loops. The state is read once a step. The
-/// pairs multiply on the union of the two rows' patterns (a pair whose second row of `M` or of
-/// `C` is empty multiplies that matrix's terms as the first row alone): 1.17 × `nnz(M) + nnz(C)`
-/// multiply-adds on the paper track (the flop counts report `nnz`, the useful work).
+/// pairs multiply on the union of the two rows' patterns, except where that would multiply
+/// zeros: a pair whose second row of `M` or of `C` is empty multiplies that matrix's terms as the
+/// first row alone, and the node's own terms, where its two rows do not couple (`[m_ww, 0]`,
+/// `[0, m_θθ]`), go each into its own row. On the paper track that is 1.014 × `nnz(M) +
+/// nnz(C)` multiply-adds (1.17 on the union patterns alone; the flop counts report `nnz`, the
+/// useful work).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct HistoryOperator {
     /// `nnz(M) + nnz(C)`, the useful multiply-adds of a row of `b` summed over the rows
@@ -82,10 +85,10 @@ pub(crate) struct HistoryOperator {
 
 /// The fused pass's terms, pair by pair: pair `k` (rows `2k`, `2k + 1` of `ŷ`) is
 /// `Σ c · row` over its terms, each a row of the pass buffer `[ũ | w̃ | b]` with
-/// `[coefficient in 2k, coefficient in 2k + 1]`, in the order of the separate products: `M`
-/// on `ũ` in column order, `C` on `w̃` in column order, then the forward sweep's rows of `ŷ`
-/// (negated coefficients, far rows ascending, the newest row last), and then
-/// `ŷ_2k+1 −= link · ŷ_2k`.
+/// `[coefficient in 2k, coefficient in 2k + 1]`: first the own-node terms of `M` and of `C`
+/// where the node's rows do not couple ([`PairSpan::own`]), then the rest of `M` on `ũ` in
+/// column order, of `C` on `w̃` in column order, then the forward sweep's rows of `ŷ` (negated
+/// coefficients, far rows ascending, the newest row last), and then `ŷ_2k+1 −= link · ŷ_2k`.
 ///
 /// A pair's terms are `terms[span.start..span.end]` (see [`PairSpan`]).
 #[derive(Clone, Debug, Default)]
@@ -107,6 +110,12 @@ struct PairSpan {
     lone_end: u32,
     end: u32,
     link: f64,
+    /// `M`'s and `C`'s own-node terms `[a, 0]` at row `2k` and `[0, b]` at row `2k + 1` of
+    /// `ũ` (of `w̃`), where the node's two rows do not couple (the interior nodes of a Hermite
+    /// beam: its consistent mass and stiffness have no `w`–`θ` entry there; `C` holds the rail's
+    /// stiffness-proportional damping): `(the two rows' lane offsets, [a, b])`, multiplied
+    /// first, each into its own row, instead of as two terms of both rows with a zero each
+    own: [Option<([u32; 2], [f64; 2])>; 2],
 }
 
 /// `a += c₀ x`, and with `BOTH` also `b += c₁ x`, over terms (rows of `rows`) `range`.
@@ -132,6 +141,56 @@ unsafe fn accumulate_terms<const NL: usize, const BOTH: bool>(
                     b[g][q] = c[1].mul_add(x[g][q], b[g][q]);
                 }
             }
+        }
+    }
+}
+
+/// Takes the own-node terms `[a, 0]` at row `2k` and `[0, b]` at row `2k + 1` out of pair `k`'s
+/// terms of a matrix (the interior nodes of a Hermite beam's consistent mass and stiffness have
+/// no `w`–`θ` coupling), as the lane offsets of those rows (`offset +` the row in the pass
+/// buffer) and `[a, b]`.
+fn own_node(
+    terms: &mut Vec<(u32, [f64; 2])>,
+    k: usize,
+    offset: usize,
+) -> Option<([u32; 2], [f64; 2])> {
+    let t = terms.windows(2).position(|t| {
+        t[0].0 as usize == 2 * k
+            && t[1].0 as usize == 2 * k + 1
+            && t[0].1[1] == 0.0
+            && t[1].1[0] == 0.0
+            && t[0].1[0] != 0.0
+            && t[1].1[1] != 0.0
+    })?;
+    let coef = [terms[t].1[0], terms[t + 1].1[1]];
+    terms.drain(t..t + 2);
+    let lane = |r: usize| PairTerm::new(offset + r, [0.0; 2]).offset();
+    Some(([lane(2 * k), lane(2 * k + 1)], coef))
+}
+
+/// `a += c₀ x`, `b += c₁ y` for the rows `x`, `y` at lane offsets `off` (see [`own_node`]).
+///
+/// # Safety
+/// Both offsets must be rows of `rows`.
+#[inline(always)]
+unsafe fn own_terms<const NL: usize>(
+    rows: &[Row<NL>],
+    off: [u32; 2],
+    c: [f64; 2],
+    a: &mut Row<NL>,
+    b: &mut Row<NL>,
+) {
+    // SAFETY: the caller's contract
+    let (x, y): (&Row<NL>, &Row<NL>) = unsafe {
+        (
+            &*rows.as_ptr().byte_add(off[0] as usize * NL),
+            &*rows.as_ptr().byte_add(off[1] as usize * NL),
+        )
+    };
+    for g in 0..NL {
+        for q in 0..LANES {
+            a[g][q] = c[0].mul_add(x[g][q], a[g][q]);
+            b[g][q] = c[1].mul_add(y[g][q], b[g][q]);
         }
     }
 }
@@ -195,7 +254,9 @@ impl HistoryOperator {
         let lone = |terms: &[(u32, [f64; 2])]| terms.iter().all(|(_, v)| v[1] == 0.0);
         let at = |i: usize| u32::try_from(i).expect("the pass's terms fit u32 indices");
         for k in 0..n.div_ceil(2) {
-            let (inertia, damped) = (union_pair(&m, k), union_pair(&c, k));
+            let (mut inertia, mut damped) = (union_pair(&m, k), union_pair(&c, k));
+            let own = [(&mut inertia, 0), (&mut damped, n)]
+                .map(|(terms, offset)| own_node(terms, k, offset));
             let (lone_m, lone_c) = (lone(&inertia), lone(&damped));
             let start = p.terms.len();
             // the lone terms: M's and C's (contiguous, since M's come first), or C's alone
@@ -230,6 +291,7 @@ impl HistoryOperator {
                 lone_end: at(lone_end),
                 end: at(p.terms.len()),
                 link,
+                own,
             });
         }
         HistoryOperator {
@@ -258,6 +320,12 @@ impl HistoryOperator {
         );
         // SAFETY: the caller's contract; the terms index rows `< 3 n` by construction (`new`)
         unsafe {
+            if let Some((off, c)) = span.own[0] {
+                own_terms::<NL>(rows, off, c, &mut a, &mut b);
+            }
+            if let Some((off, c)) = span.own[1] {
+                own_terms::<NL>(rows, off, c, &mut a, &mut b);
+            }
             if ls == le {
                 accumulate_terms::<NL, true>(p, s..e, rows, &mut a, &mut b);
             } else {
@@ -368,11 +436,21 @@ mod tests {
     /// from registers) and then the backward sweep solve `A x = 4 a0 M ũ + 2 a1 C w̃`, against
     /// the unscaled LDLᵀ solve of the same system; with `advance`, the pair moves by
     /// `w̃' = x − w̃`, `ũ' = w̃' − ũ` first.
-    fn check<const NL: usize>(n: usize) {
+    /// `own_zero`: `M` and `C` without coupling between the two rows of a node pair (as in
+    /// a Hermite beam's interior nodes), so that the own-node terms are multiplied apart.
+    fn check<const NL: usize>(n: usize, own_zero: bool) {
         let nm = Newmark::new(2.5e-4);
-        let mass = band(n, 3, 11 + n as u64, |_, _| true);
-        // no entries in odd rows: pairs whose second row is empty (multiplied alone)
-        let damping = band(n, 2, 5, |i, j| i % 2 == 0 && j % 2 == 0);
+        let apart = move |i: usize, j: usize| !own_zero || i == j || i / 2 != j / 2;
+        let mass = band(n, 3, 11 + n as u64, apart);
+        // no entries in odd rows (pairs whose second row is empty, multiplied alone), or with
+        // `own_zero` every row, without the node pair's coupling
+        let damping = band(n, 2, 5, move |i, j| {
+            if own_zero {
+                apart(i, j)
+            } else {
+                i % 2 == 0 && j % 2 == 0
+            }
+        });
         let stiffness = band(n, 3, 3, |_, _| true);
         let mut a = SymBanded::zeros(n, 3);
         for (m, s) in [(&stiffness, 1.0), (&damping, nm.a1), (&mass, nm.a0)] {
@@ -383,6 +461,16 @@ mod tests {
         let ldlt = a.factor_ldlt("A").unwrap();
         let factor = ldlt.to_cholesky("A").unwrap();
         let history = HistoryOperator::new(&mass, &damping, &nm, &factor);
+        let own = history
+            .pairs
+            .spans
+            .iter()
+            .filter(|s| s.own.iter().any(Option::is_some));
+        assert_eq!(
+            own.count() > 0,
+            own_zero && n > 1,
+            "own-node terms (n = {n})"
+        );
         let (su, sw) = nm.history_scales();
         for advance in [false, true] {
             let (u0, w0, x0) = (rows::<NL>(n, 1), rows::<NL>(n, 5), rows::<NL>(n, 9));
@@ -419,8 +507,10 @@ mod tests {
     #[test]
     fn the_fused_pass_and_backward_sweep_solve_the_history_system() {
         for n in [2, 9, 10, 37, 40] {
-            check::<1>(n);
-            check::<3>(n);
+            for own_zero in [false, true] {
+                check::<1>(n, own_zero);
+                check::<3>(n, own_zero);
+            }
         }
     }
 }
