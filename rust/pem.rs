@@ -99,7 +99,7 @@ fn run_pem_in_blocks(
     let n_out = stepper.n_outputs();
 
     let n_freq = omegas.len();
-    let mut data = vec![C64::new(0.0, 0.0); n_freq * n_out * n_times];
+    let mut data = zeroed_complex(n_freq * n_out * n_times);
     let mut slices = Vec::with_capacity(blocks.len());
     let mut rest = data.as_mut_slice();
     for blk in &blocks {
@@ -148,6 +148,19 @@ fn run_pem_in_blocks(
         n_freq,
         data,
     })
+}
+
+/// `len` complex zeros from a zeroed allocation: the system hands out zero pages on first touch,
+/// where writing the zeros first (`vec![C64::new(0.0, 0.0); len]`, the result of the base case
+/// is 89 MB) cost a serial pass over the result before the march.
+fn zeroed_complex(len: usize) -> Vec<C64> {
+    let mut parts = std::mem::ManuallyDrop::new(vec![0.0f64; 2 * len]);
+    let (ptr, cap) = (parts.as_mut_ptr(), parts.capacity());
+    assert_eq!(cap, 2 * len, "vec! allocates exactly");
+    // SAFETY: `Complex64` is `repr(C)` of two `f64` (size 16, alignment 8, all-zero bits are
+    // 0 + 0i); the allocation of `2 len` zeroed `f64` (capacity `2 len`, asserted) is one of
+    // `len` of them with capacity `len`: the same size and alignment
+    unsafe { Vec::from_raw_parts(ptr.cast::<C64>(), len, cap / 2) }
 }
 
 #[cfg(test)]
