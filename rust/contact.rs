@@ -34,23 +34,27 @@ pub fn hertz_stiffness(
 #[derive(Clone, Debug)]
 pub struct Contacts {
     pub points: Vec<RailPoint>,
+    /// each wheel's rail element, where the next step's search starts
+    elements: Vec<usize>,
 }
 
 impl Contacts {
     /// Contact points of the wheels of `sys` at step `n` on `track`.
     pub fn at(track: &TrackModel, sys: &CoupledSystem, n: usize) -> Self {
-        Contacts {
-            points: (0..sys.n_wheels())
-                .map(|j| track.rail_point(sys.wheel_position(n, j)))
-                .collect(),
-        }
+        let mut elements = vec![0; sys.n_wheels()];
+        let points = elements
+            .iter_mut()
+            .enumerate()
+            .map(|(j, e)| track.rail_point_near(sys.wheel_position(n, j), e))
+            .collect();
+        Contacts { points, elements }
     }
 
-    /// The contact points at step `n`, in place.
+    /// The contact points at step `n`, in place (each wheel's element found from its last).
     #[inline(always)]
     pub fn refill(&mut self, track: &TrackModel, sys: &CoupledSystem, n: usize) {
-        for (j, p) in self.points.iter_mut().enumerate() {
-            *p = track.rail_point(sys.wheel_position(n, j));
+        for (j, (p, e)) in self.points.iter_mut().zip(&mut self.elements).enumerate() {
+            *p = track.rail_point_near(sys.wheel_position(n, j), e);
         }
     }
 }

@@ -480,6 +480,13 @@ impl TrackModel {
             .partition_point(|n| n.0 <= x)
             .clamp(1, nodes.len() - 1)
             - 1;
+        self.point_in(line, e, x)
+    }
+
+    /// The point at `x` of element `e` of `line` (the element whose nodes hold `x`, or the end
+    /// element beyond the line's ends).
+    fn point_in(&self, line: &Line, e: usize, x: f64) -> RailPoint {
+        let nodes = &line.nodes;
         let ((x1, n1), (x2, n2)) = (nodes[e], nodes[e + 1]);
         let le = x2 - x1;
         let mut shape = hermite(((x - x1) / le).clamp(0.0, 1.0), le);
@@ -496,6 +503,24 @@ impl TrackModel {
     /// The rail point under a wheel at `x` (m); `x` must lie on the track.
     pub fn rail_point(&self, x: f64) -> RailPoint {
         self.point_on(&self.lines[RAIL][0], x)
+    }
+
+    /// [`Self::rail_point`], its element found by stepping from `element` (the wheel's element
+    /// of the previous step, updated): a wheel moves less than an element a step, so this is a
+    /// step or none where a search over the rail's nodes took a dozen unpredictable branches.
+    pub fn rail_point_near(&self, x: f64, element: &mut usize) -> RailPoint {
+        let line = &self.lines[RAIL][0];
+        let (nodes, last) = (&line.nodes, line.nodes.len() - 2);
+        // the last node at or before x, within the elements: as the search in `point_on`
+        let mut e = (*element).min(last);
+        while e > 0 && nodes[e].0 > x {
+            e -= 1;
+        }
+        while e < last && nodes[e + 1].0 <= x {
+            e += 1;
+        }
+        *element = e;
+        self.point_in(line, e, x)
     }
 
     /// The beam (or, on a mass layer, the line of masses) of `layer` that holds `x`.
@@ -653,6 +678,19 @@ pub(crate) mod tests {
                 (total / expected - 1.0).abs() < 1e-12,
                 "layer {layer}: {total} vs {expected}"
             );
+        }
+    }
+
+    /// The element found by stepping from the last one is the searched one, for a wheel's
+    /// steps, jumps either way and positions on nodes and beyond the rail's ends.
+    #[test]
+    fn the_rail_point_near_the_last_one_is_the_searched_one() {
+        let t = TrackModel::new(&paper()).unwrap();
+        let mut element = 0;
+        let mut xs: Vec<f64> = (0..2000).map(|k| k as f64 * 0.0139).collect();
+        xs.extend([99.9, 100.0, 3.125, 0.0, 50.0, 0.3125, 105.0, -1.0, 62.5, 61.875]);
+        for x in xs {
+            assert_eq!(t.rail_point_near(x, &mut element), t.rail_point(x), "x = {x}");
         }
     }
 
