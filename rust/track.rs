@@ -688,9 +688,15 @@ pub(crate) mod tests {
         let t = TrackModel::new(&paper()).unwrap();
         let mut element = 0;
         let mut xs: Vec<f64> = (0..2000).map(|k| k as f64 * 0.0139).collect();
-        xs.extend([99.9, 100.0, 3.125, 0.0, 50.0, 0.3125, 105.0, -1.0, 62.5, 61.875]);
+        xs.extend([
+            99.9, 100.0, 3.125, 0.0, 50.0, 0.3125, 105.0, -1.0, 62.5, 61.875,
+        ]);
         for x in xs {
-            assert_eq!(t.rail_point_near(x, &mut element), t.rail_point(x), "x = {x}");
+            assert_eq!(
+                t.rail_point_near(x, &mut element),
+                t.rail_point(x),
+                "x = {x}"
+            );
         }
     }
 
