@@ -415,7 +415,7 @@ pub struct BandedCholesky {
 /// far rows `i + 2 ..`, newest `i + 1`. Profiles are monotone, so in both directions row `b`'s
 /// reach lies within row `a`'s and the far rows are one contiguous run of the solution.
 ///
-/// A far row whose coefficients are both zero is left out (`row` holds the others, ascending:
+/// A far row whose coefficients are both zero is left out (`far` holds the others, ascending:
 /// forward as row numbers, backward as offsets from row `i + 2`). The profile holds many: the
 /// rotations of nodes beyond the next one, and the monotone profile's extension of short rows;
 /// on the paper track 20 % of the far entries. Leaving them out changes no number: the entries
@@ -472,7 +472,7 @@ impl PairTerm {
 }
 
 impl RowPairs {
-    /// `pair(k)` gives pair `k`'s far rows (as stored in `row`, with their coefficients), newest
+    /// `pair(k)` gives pair `k`'s far rows (as stored in `far`, with their coefficients), newest
     /// coefficients and link.
     fn build(
         n_pairs: usize,
@@ -495,7 +495,7 @@ impl RowPairs {
     }
 
     /// Solves pair `k` in place: `a ← a − Σ c_a x_j`, then `b ← b − Σ c_b x_j − link · a`, over
-    /// the far rows (`far_rows[row[..]]`) and `newest`: multiply-adds only, the diagonal being in
+    /// the far rows (`far`'s terms, rows of `far_rows`) and `newest`: multiply-adds only, the diagonal being in
     /// the coefficients (see [`BandedCholesky`]).
     #[inline(always)]
     fn solve<const NL: usize>(
@@ -510,7 +510,8 @@ impl RowPairs {
         for t in &self.far[range] {
             // SAFETY: `build` kept far rows inside the profile: forward, `j < 2k`, the rows
             // solved before the pair (`far_rows`); backward, `j ≤ last[i] − (i + 2) < n − (i + 2)`,
-            // the rows after `i + 1` (`backward_rows` splits at `i + 1`, so `x` has at least `n` rows)
+            // the rows after `i + 1` (`backward_rows` passes the rows from `i + 2` of an `x` of at
+            // least `n` rows, asserted)
             let xj = unsafe { t.row_in(far_rows) };
             eliminate_pair(&t.coef, xj, &mut a, &mut b);
         }

@@ -67,7 +67,7 @@ impl Csr {
 /// formed a node pair at a time once all their neighbours are moved. A pair's products with `ũ`
 /// (`M`), with `w̃` (`C`) and its forward sweep (the earlier rows of `ŷ`) are one list of terms
 /// over the buffer ([`PassPairs`]), run in one loop into the pair's two accumulators (three loops
-/// for a pair with lone terms), where they were three loops. The state is read once a step. The
+/// for a pair with lone terms), after its own-node terms (below). The state is read once a step. The
 /// pairs multiply on the union of the two rows' patterns, except where that would multiply
 /// zeros: a pair whose second row of `M` or of `C` is empty multiplies that matrix's terms as the
 /// first row alone, and the node's own terms, where its two rows do not couple (`[m_ww, 0]`,
@@ -436,20 +436,29 @@ mod tests {
     /// from registers) and then the backward sweep solve `A x = 4 a0 M ũ + 2 a1 C w̃`, against
     /// the unscaled LDLᵀ solve of the same system; with `advance`, the pair moves by
     /// `w̃' = x − w̃`, `ũ' = w̃' − ũ` first.
-    /// `own_zero`: `M` and `C` without coupling between the two rows of a node pair (as in
-    /// a Hermite beam's interior nodes), so that the own-node terms are multiplied apart.
-    fn check<const NL: usize>(n: usize, own_zero: bool) {
+    /// The patterns of `M` and `C` a check runs on.
+    #[derive(Clone, Copy, PartialEq)]
+    enum Patterns {
+        /// `C` without entries in odd rows: pairs whose second row is empty, multiplied alone
+        OddDampingRowsEmpty,
+        /// `M` and `C` without coupling between the two rows of a node pair (as at a Hermite
+        /// beam's interior nodes): the own-node terms are multiplied apart
+        NodeRowsUncoupled,
+        /// as `NodeRowsUncoupled`, and the odd rows of `C` hold their diagonal only: once the
+        /// own-node terms are out, the rest of `C`'s terms feed the first row alone
+        OwnTermsThenLone,
+    }
+
+    fn check<const NL: usize>(n: usize, patterns: Patterns) {
+        use Patterns::*;
         let nm = Newmark::new(2.5e-4);
-        let apart = move |i: usize, j: usize| !own_zero || i == j || i / 2 != j / 2;
+        let apart =
+            move |i: usize, j: usize| patterns == OddDampingRowsEmpty || i == j || i / 2 != j / 2;
         let mass = band(n, 3, 11 + n as u64, apart);
-        // no entries in odd rows (pairs whose second row is empty, multiplied alone), or with
-        // `own_zero` every row, without the node pair's coupling
-        let damping = band(n, 2, 5, move |i, j| {
-            if own_zero {
-                apart(i, j)
-            } else {
-                i % 2 == 0 && j % 2 == 0
-            }
+        let damping = band(n, 2, 5, move |i, j| match patterns {
+            OddDampingRowsEmpty => i % 2 == 0 && j % 2 == 0,
+            NodeRowsUncoupled => apart(i, j),
+            OwnTermsThenLone => apart(i, j) && ((i % 2 == 0 && j % 2 == 0) || i == j),
         });
         let stiffness = band(n, 3, 3, |_, _| true);
         let mut a = SymBanded::zeros(n, 3);
@@ -461,16 +470,21 @@ mod tests {
         let ldlt = a.factor_ldlt("A").unwrap();
         let factor = ldlt.to_cholesky("A").unwrap();
         let history = HistoryOperator::new(&mass, &damping, &nm, &factor);
-        let own = history
-            .pairs
-            .spans
-            .iter()
-            .filter(|s| s.own.iter().any(Option::is_some));
+        let spans = &history.pairs.spans;
+        let own = spans.iter().filter(|s| s.own.iter().any(Option::is_some));
         assert_eq!(
             own.count() > 0,
-            own_zero && n > 1,
+            patterns != OddDampingRowsEmpty && n > 1,
             "own-node terms (n = {n})"
         );
+        if patterns == OwnTermsThenLone && n > 3 {
+            assert!(
+                spans
+                    .iter()
+                    .any(|s| s.own[1].is_some() && s.lone_start < s.lone_end),
+                "C's own-node terms out and the rest lone (n = {n})"
+            );
+        }
         let (su, sw) = nm.history_scales();
         for advance in [false, true] {
             let (u0, w0, x0) = (rows::<NL>(n, 1), rows::<NL>(n, 5), rows::<NL>(n, 9));
@@ -507,9 +521,13 @@ mod tests {
     #[test]
     fn the_fused_pass_and_backward_sweep_solve_the_history_system() {
         for n in [2, 9, 10, 37, 40] {
-            for own_zero in [false, true] {
-                check::<1>(n, own_zero);
-                check::<3>(n, own_zero);
+            for patterns in [
+                Patterns::OddDampingRowsEmpty,
+                Patterns::NodeRowsUncoupled,
+                Patterns::OwnTermsThenLone,
+            ] {
+                check::<1>(n, patterns);
+                check::<3>(n, patterns);
             }
         }
     }

@@ -154,9 +154,10 @@ fn run_pem_in_blocks(
 /// where writing the zeros first (`vec![C64::new(0.0, 0.0); len]`, the result of the base case
 /// is 89 MB) cost a serial pass over the result before the march.
 fn zeroed_complex(len: usize) -> Vec<C64> {
-    let mut parts = std::mem::ManuallyDrop::new(vec![0.0f64; 2 * len]);
+    let n = len.checked_mul(2).expect("capacity overflow");
+    let mut parts = std::mem::ManuallyDrop::new(vec![0.0f64; n]);
     let (ptr, cap) = (parts.as_mut_ptr(), parts.capacity());
-    assert_eq!(cap, 2 * len, "vec! allocates exactly");
+    assert_eq!(cap, n, "vec! allocates exactly");
     // SAFETY: `Complex64` is `repr(C)` of two `f64` (size 16, alignment 8, all-zero bits are
     // 0 + 0i); the allocation of `2 len` zeroed `f64` (capacity `2 len`, asserted) is one of
     // `len` of them with capacity `len`: the same size and alignment

@@ -512,7 +512,8 @@ impl TrackModel {
         let line = &self.lines[RAIL][0];
         let (nodes, last) = (&line.nodes, line.nodes.len() - 2);
         // the last node at or before x, within the elements: as the search in `point_on`
-        let mut e = (*element).min(last);
+        // (a NaN position gets the first element, as from the search)
+        let mut e = if x.is_nan() { 0 } else { (*element).min(last) };
         while e > 0 && nodes[e].0 > x {
             e -= 1;
         }
@@ -689,12 +690,17 @@ pub(crate) mod tests {
         let mut element = 0;
         let mut xs: Vec<f64> = (0..2000).map(|k| k as f64 * 0.0139).collect();
         xs.extend([
-            99.9, 100.0, 3.125, 0.0, 50.0, 0.3125, 105.0, -1.0, 62.5, 61.875,
+            99.9, 100.0, 3.125, 0.0, 50.0, 0.3125, 105.0, -1.0, 62.5, 61.875, 30.0,
         ]);
+        xs.push(f64::NAN);
         for x in xs {
-            assert_eq!(
-                t.rail_point_near(x, &mut element),
-                t.rail_point(x),
+            let (near, searched) = (t.rail_point_near(x, &mut element), t.rail_point(x));
+            assert_eq!(near.dofs, searched.dofs, "x = {x}");
+            assert!(
+                near.shape
+                    .iter()
+                    .zip(&searched.shape)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
                 "x = {x}"
             );
         }
