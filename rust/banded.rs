@@ -439,21 +439,34 @@ pub(crate) struct PairTerm {
     lane_offset: u32,
 }
 
+/// The byte offset of row `row` in a buffer of one-lane rows (see [`PairTerm`]).
+pub(crate) fn lane_offset(row: usize) -> u32 {
+    row.checked_mul(size_of::<Lane>())
+        .and_then(|b| u32::try_from(b).ok())
+        .expect("a pair term's row offset fits u32")
+}
+
+/// The row of `rows` (rows of `NL` lanes) at one-lane byte offset `lane_offset`, unchecked.
+///
+/// # Safety
+/// `lane_offset / size_of::<Lane>() < rows.len()`.
+#[inline(always)]
+pub(crate) unsafe fn row_at<const NL: usize>(rows: &[[Lane; NL]], lane_offset: u32) -> &[Lane; NL] {
+    debug_assert!((lane_offset as usize / size_of::<Lane>()) < rows.len());
+    // SAFETY: the caller's contract; row `j` of `NL` lanes starts at `NL · j · size_of::<Lane>()`
+    unsafe { &*rows.as_ptr().byte_add(lane_offset as usize * NL) }
+}
+
 impl PairTerm {
     pub(crate) fn new(row: usize, coef: [f64; 2]) -> Self {
-        let lane_offset = row
-            .checked_mul(size_of::<Lane>())
-            .and_then(|b| u32::try_from(b).ok())
-            .expect("a pair term's row offset fits u32");
-        PairTerm { coef, lane_offset }
+        PairTerm {
+            coef,
+            lane_offset: lane_offset(row),
+        }
     }
 
     pub(crate) fn row(&self) -> usize {
         self.lane_offset as usize / size_of::<Lane>()
-    }
-
-    pub(crate) fn offset(&self) -> u32 {
-        self.lane_offset
     }
 
     /// The term's row of `rows`, unchecked.
@@ -465,9 +478,8 @@ impl PairTerm {
         &self,
         rows: &'a [[Lane; NL]],
     ) -> &'a [Lane; NL] {
-        debug_assert!(self.row() < rows.len());
-        // SAFETY: the caller's contract; row `j` of `NL` lanes starts at `NL · j · size_of::<Lane>()`
-        unsafe { &*rows.as_ptr().byte_add(self.lane_offset as usize * NL) }
+        // SAFETY: the caller's contract
+        unsafe { row_at(rows, self.lane_offset) }
     }
 }
 

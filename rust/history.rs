@@ -2,7 +2,7 @@
 //! update of the scaled history pair `(ũ, w̃)` (see [`crate::newmark`] for the history form)
 //! and the scaled forward sweep of the track solve (see [`BandedCholesky`]).
 
-use crate::banded::{BandedCholesky, PairTerm, SymBanded};
+use crate::banded::{lane_offset, row_at, BandedCholesky, PairTerm, SymBanded};
 use crate::newmark::Newmark;
 use crate::scalar::{Row, LANES};
 
@@ -164,8 +164,10 @@ fn own_node(
     })?;
     let coef = [terms[t].1[0], terms[t + 1].1[1]];
     terms.drain(t..t + 2);
-    let lane = |r: usize| PairTerm::new(offset + r, [0.0; 2]).offset();
-    Some(([lane(2 * k), lane(2 * k + 1)], coef))
+    Some((
+        [lane_offset(offset + 2 * k), lane_offset(offset + 2 * k + 1)],
+        coef,
+    ))
 }
 
 /// `a += c₀ x`, `b += c₁ y` for the rows `x`, `y` at lane offsets `off` (see [`own_node`]).
@@ -181,12 +183,7 @@ unsafe fn own_terms<const NL: usize>(
     b: &mut Row<NL>,
 ) {
     // SAFETY: the caller's contract
-    let (x, y): (&Row<NL>, &Row<NL>) = unsafe {
-        (
-            &*rows.as_ptr().byte_add(off[0] as usize * NL),
-            &*rows.as_ptr().byte_add(off[1] as usize * NL),
-        )
-    };
+    let (x, y) = unsafe { (row_at(rows, off[0]), row_at(rows, off[1])) };
     for g in 0..NL {
         for q in 0..LANES {
             a[g][q] = c[0].mul_add(x[g][q], a[g][q]);

@@ -156,12 +156,11 @@ fn run_pem_in_blocks(
 fn zeroed_complex(len: usize) -> Vec<C64> {
     let n = len.checked_mul(2).expect("capacity overflow");
     let mut parts = std::mem::ManuallyDrop::new(vec![0.0f64; n]);
-    let (ptr, cap) = (parts.as_mut_ptr(), parts.capacity());
-    assert_eq!(cap, n, "vec! allocates exactly");
+    assert_eq!(parts.capacity(), n, "vec! allocates exactly");
     // SAFETY: `Complex64` is `repr(C)` of two `f64` (size 16, alignment 8, all-zero bits are
     // 0 + 0i); the allocation of `2 len` zeroed `f64` (capacity `2 len`, asserted) is one of
     // `len` of them with capacity `len`: the same size and alignment
-    unsafe { Vec::from_raw_parts(ptr.cast::<C64>(), len, cap / 2) }
+    unsafe { Vec::from_raw_parts(parts.as_mut_ptr().cast::<C64>(), len, len) }
 }
 
 #[cfg(test)]
