@@ -84,4 +84,9 @@ fn main() {
         flops / 1e3
     );
     println!("row_steps={}", reps * steps * stepper.n_track());
+    println!(
+        "set-up memory: influence vectors {:.2} MB, the steps' coupling table {:.1} kB a step",
+        stepper.influence_bytes() as f64 / 1e6,
+        stepper.coupling_table_bytes() as f64 / steps as f64 / 1e3
+    );
 }

@@ -227,6 +227,12 @@ impl RailInfluence {
         dof_layer.iter().filter(|&&l| l == RAIL).count() as u64
     }
 
+    /// Heap bytes of the vectors (as [`Self::new`] counts them).
+    pub(crate) fn bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        self.values.iter().map(|g| g.len() * f + 32).sum()
+    }
+
     /// Mean number of entries kept per influence vector.
     pub(crate) fn mean_length(&self) -> f64 {
         let v = &self.values;
@@ -245,46 +251,58 @@ impl RailInfluence {
 }
 
 /// `Y_j = A_t⁻¹ N_j` of the contact points of one step, each on its index range `range[j]`
-/// (zero outside it): the columns of the track's compliance that the contact forces load.
-/// Reused from step to step, so its vectors are allocated once per block.
+/// (zero outside it; `y[j][i − lo]` is row `i`): the columns of the track's compliance that the
+/// contact forces load.
+#[derive(Clone, Debug)]
 pub(crate) struct WheelInfluence {
     pub(crate) y: Vec<Vec<f64>>,
     pub(crate) range: Vec<(usize, usize)>,
 }
 
 impl WheelInfluence {
-    pub(crate) fn zeros(n_track: usize, n_wheels: usize) -> Self {
+    pub(crate) fn empty(n_wheels: usize) -> Self {
         WheelInfluence {
-            y: vec![vec![0.0; n_track]; n_wheels],
+            y: vec![Vec::new(); n_wheels],
             range: vec![(0, 0); n_wheels],
         }
     }
 
-    /// `Y_j = Σ_d N_jd g_d` over the rail DOFs `d` of contact point `j` (the previous step's
-    /// entries are cleared first).
-    // called once a step: inlined into each instruction-set version of the march (a train's
-    // 32 wheels made it 3.5 % of a march compiled for the baseline)
+    /// Heap bytes of the vectors.
+    pub(crate) fn bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        self.y.iter().map(|y| y.len() * f + 40).sum()
+    }
+
+    /// `Y_j = Σ_d N_jd g_d` over the rail DOFs `d` of contact point `j`, on the union of their
+    /// ranges (in place: a vector reused from step to step keeps its allocation).
+    // inlined into each instruction-set version of the march (a train's 32 wheels made it
+    // 3.5 % of a march compiled for the baseline) and of the coupling table's build
     #[inline(always)]
     pub(crate) fn assemble(&mut self, influence: &RailInfluence, c: &Contacts) {
-        let (y, range) = (&mut self.y, &mut self.range);
-        for j in 0..y.len() {
-            let (plo, phi) = range[j];
-            y[j][plo..phi].iter_mut().for_each(|v| *v = 0.0);
+        for (j, (yj, range)) in self.y.iter_mut().zip(&mut self.range).enumerate() {
             let pt = &c.points[j];
-            let (mut lo, mut hi) = (usize::MAX, 0);
-            for (&d, &w) in pt.dofs.iter().zip(&pt.shape) {
-                if w == 0.0 {
-                    continue;
-                }
-                if let Some((clo, g)) = influence.column(d) {
-                    lo = lo.min(clo);
-                    hi = hi.max(clo + g.len());
-                    for (yi, gi) in y[j][clo..clo + g.len()].iter_mut().zip(g) {
-                        *yi += w * gi;
-                    }
+            let columns = || {
+                pt.dofs
+                    .iter()
+                    .zip(&pt.shape)
+                    .filter(|&(_, &w)| w != 0.0)
+                    .filter_map(|(&d, &w)| influence.column(d).map(|(lo, g)| (lo, g, w)))
+            };
+            let (lo, hi) = columns().fold((usize::MAX, 0), |(lo, hi), (clo, g, _)| {
+                (lo.min(clo), hi.max(clo + g.len()))
+            });
+            yj.clear();
+            if lo >= hi {
+                *range = (0, 0);
+                continue;
+            }
+            yj.resize(hi - lo, 0.0);
+            for (clo, g, w) in columns() {
+                for (yi, gi) in yj[clo - lo..clo - lo + g.len()].iter_mut().zip(g) {
+                    *yi += w * gi;
                 }
             }
-            range[j] = if lo < hi { (lo, hi) } else { (0, 0) };
+            *range = (lo, hi);
         }
     }
 
@@ -297,7 +315,7 @@ impl WheelInfluence {
     pub(crate) fn add_correction<const NL: usize>(&self, lam: &[Lane], x: &mut [Row<NL>]) {
         for (j, (yj, &(lo, hi))) in self.y.iter().zip(&self.range).enumerate() {
             let lj: &[Lane] = &lam[j * NL..(j + 1) * NL];
-            for (row, &yi) in x[lo..hi].iter_mut().zip(&yj[lo..hi]) {
+            for (row, &yi) in x[lo..hi].iter_mut().zip(yj) {
                 for g in 0..NL {
                     for q in 0..LANES {
                         row[g][q] = yi.mul_add(lj[g][q], row[g][q]);
@@ -317,7 +335,7 @@ impl WheelInfluence {
                 let (lo, hi) = range[k];
                 for (&d, &w) in pt.dofs.iter().zip(&pt.shape) {
                     if d >= lo && d < hi {
-                        s[j * nw + k] += w * y[k][d];
+                        s[j * nw + k] += w * y[k][d - lo];
                     }
                 }
             }
@@ -408,12 +426,12 @@ mod tests {
     #[test]
     fn the_correction_adds_the_covering_wheels_in_order() {
         let (n, nw) = (60, 6);
-        let mut w = WheelInfluence::zeros(n, nw);
+        let mut w = WheelInfluence::empty(nw);
         w.range = vec![(40, 55), (30, 50), (0, 0), (10, 20), (20, 25), (12, 18)];
         for (j, &(lo, hi)) in w.range.clone().iter().enumerate() {
-            for i in lo..hi {
-                w.y[j][i] = 1.0 / (1.0 + (i * 7 + j * 3) as f64);
-            }
+            w.y[j] = (lo..hi)
+                .map(|i| 1.0 / (1.0 + (i * 7 + j * 3) as f64))
+                .collect();
         }
         let lam: Vec<Lane> = (0..nw * 2)
             .map(|k| std::array::from_fn(|q| (k * LANES + q) as f64 * 0.37 - 3.1))
@@ -428,7 +446,8 @@ mod tests {
             for j in (0..nw).filter(|&j| (w.range[j].0..w.range[j].1).contains(&i)) {
                 for g in 0..2 {
                     for q in 0..LANES {
-                        want[g][q] = w.y[j][i].mul_add(lam[j * 2 + g][q], want[g][q]);
+                        want[g][q] =
+                            w.y[j][i - w.range[j].0].mul_add(lam[j * 2 + g][q], want[g][q]);
                     }
                 }
             }

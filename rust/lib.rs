@@ -14,8 +14,9 @@
 //! 3. time stepping — [`newmark`] (the scalar average-acceleration recursion and its history
 //!    form), [`history`] (the track's history right-hand side `M u + C w`, in scaled form, fused
 //!    with the update and the forward sweep), [`contact`] (Hertz spring, shape functions at the
-//!    moving wheel), [`influence`] (how the contact forces move the track), [`observation`] (what a
-//!    step records), [`block`] (a block's state, input and recorder), [`stepper`] (the coupled
+//!    moving wheel), [`influence`] (how the contact forces move the track), [`coupling`] (the
+//!    column-independent part of each step's contact coupling, tabled once a run),
+//!    [`observation`] (what a step records), [`block`] (a block's state, input and recorder), [`stepper`] (the coupled
 //!    step, contact coupled exactly by a Schur complement on the four wheel–rail forces, and
 //!    its march), [`harmonic`] (the frozen-contact steady state used as a start) and
 //!    [`outputs`] (the linear functionals that are stored);
@@ -33,6 +34,7 @@
 pub mod banded;
 pub mod block;
 pub mod contact;
+pub mod coupling;
 pub mod dense;
 pub mod error;
 pub mod excitation;

@@ -183,6 +183,53 @@ mod tests {
         assert!(res.data.is_empty());
     }
 
+    /// The steps' couplings give bitwise the same pseudo responses whether they come from the
+    /// table of the run or each block works them out (the table dropped by a set-up memory
+    /// limit it does not fit), for a car (`S⁻¹`) and a 3-car train (`S`'s band LU).
+    #[test]
+    fn the_coupling_table_changes_no_number() {
+        let requests = [
+            OutputRequest::ContactForce { wheel: 1 },
+            OutputRequest::Track {
+                layer: "rail".into(),
+                x: 61.875,
+                quantity: crate::outputs::Quantity::Displacement,
+            },
+        ];
+        let car = paper::vehicle().layout().unwrap();
+        let train = crate::vehicle::VehicleLayout::train(
+            &[car.clone(), car.clone(), car.clone()],
+            &[0.0, 25.0, 50.0],
+        )
+        .expect("train");
+        let omegas = [3.0, 40.0, 170.0];
+        let amps = [1e-3, 2e-3, 5e-4];
+        for (vehicle, behind) in [(car, 0.0), (train, 50.0)] {
+            // the rear car's rear wheel where the car's is in the paper's run
+            let mut run = paper::run(300);
+            run.lead_start += behind;
+            let mut sys =
+                CoupledSystem::new(&vehicle, Some(&paper::track_layout()), &run).expect("system");
+            let full = Stepper::new(&sys, &requests, &Progress::new()).expect("stepper");
+            let (table, influence) = (full.coupling_table_bytes(), full.influence_bytes());
+            assert!(
+                table > 0 && influence > 0,
+                "table {table} B, influence {influence} B"
+            );
+            let with_table = run_pem(&sys, &requests, &omegas, &amps, &Progress::new())
+                .expect("PEM")
+                .data;
+            sys.run.setup_memory_limit = (influence + table / 2) as f64;
+            let tight = Stepper::new(&sys, &requests, &Progress::new()).expect("stepper");
+            assert_eq!(tight.coupling_table_bytes(), 0, "the table does not fit");
+            let without = run_pem(&sys, &requests, &omegas, &amps, &Progress::new())
+                .expect("PEM")
+                .data;
+            assert!(with_table.iter().any(|z| z.norm() > 0.0));
+            assert!(with_table == without, "{} wheels", sys.n_wheels());
+        }
+    }
+
     /// A column's numbers do not depend on the block it is marched in: blocks of 8, 16, 24 and
     /// 32 columns (rows of 1, 2, 3 and 4 lanes, and a last block narrower than the others) give
     /// bitwise the same pseudo responses.

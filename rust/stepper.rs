@@ -26,10 +26,11 @@
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::block::{BlockInput, BlockState, Recorder};
 use crate::contact::Contacts;
-use crate::dense::{band_lu_in_place, band_lu_solve, bandwidth, invert_into, Dense};
+use crate::coupling::{CouplingInputs, CouplingTable, StepCoupling};
+use crate::dense::{band_lu_solve, Dense};
 use crate::error::{CoreError, Result};
 use crate::history::{split_rows, HistoryOperator};
-use crate::influence::{RailInfluence, WheelInfluence};
+use crate::influence::RailInfluence;
 use crate::newmark::Newmark;
 use crate::observation::{OutputMap, TrackObservation};
 use crate::outputs::OutputRequest;
@@ -39,9 +40,6 @@ use crate::scalar::{axpy, rows, rows_mut, Lane, LaneVec, Row, LANES, ZERO_LANE};
 use crate::simd::SimdPath;
 use crate::system::{CoupledSystem, RunParams};
 use crate::track::TrackModel;
-
-/// The name the contact Schur complement's errors give it.
-const SCHUR: &str = "contact Schur complement";
 
 /// Steps between progress reports (and cancellation and divergence checks) of a block.
 const REPORT_EVERY: usize = 32;
@@ -220,6 +218,9 @@ pub struct Stepper<'s> {
     /// absent on a rigid track
     track: Option<TrackOperators>,
     outputs: OutputMap,
+    /// the coupling of every step, where it fits the set-up's memory (else each block works
+    /// it out as it goes: the same numbers)
+    couplings: Option<CouplingTable>,
 }
 
 /// The buffers of one block's march, allocated once before its first step; lanes are
@@ -237,21 +238,12 @@ struct BlockScratch {
     xv0: Vec<Lane>,
     /// a column row's right-hand side of the contact system, `[wheel]`
     gap: Vec<Lane>,
-    /// the contact points of the step (absent on a rigid track)
-    contacts: Option<Contacts>,
-    /// the Schur complement `S` of the step and its inverse (`n_w × n_w`, row-major)
-    schur: Vec<f64>,
-    schur_inv: Vec<f64>,
-    /// `Some(b)`: `schur` holds the band LU of `S` (half-bandwidth `b`) and `schur_inv` the
-    /// reciprocals of `U`'s diagonal; `None`: `schur_inv` holds `S⁻¹`
-    schur_band: Option<usize>,
-    wheels: WheelInfluence,
     observed: TrackObservation,
 }
 
 impl BlockScratch {
     fn new(stepper: &Stepper, nl: usize) -> Self {
-        let (nt, nv, nw) = (stepper.nt, stepper.n_vehicle(), stepper.sys.n_wheels());
+        let (nv, nw) = (stepper.n_vehicle(), stepper.sys.n_wheels());
         BlockScratch {
             r: vec![ZERO_LANE; nw * nl],
             lam: vec![ZERO_LANE; nw * nl],
@@ -259,11 +251,6 @@ impl BlockScratch {
             rhs_v: vec![ZERO_LANE; nv * nl],
             xv0: vec![ZERO_LANE; nv * nl],
             gap: vec![ZERO_LANE; nw],
-            contacts: stepper.contacts_at(0),
-            schur: vec![0.0; nw * nw],
-            schur_inv: vec![0.0; nw * nw],
-            schur_band: None,
-            wheels: WheelInfluence::zeros(nt, nw),
             observed: stepper.outputs.track_observation(nl),
         }
     }
@@ -327,14 +314,43 @@ impl<'s> Stepper<'s> {
             .as_ref()
             .map(|t| TrackOperators::new(t, &newmark, &sys.run, progress))
             .transpose()?;
-        Ok(Stepper {
+        let mut stepper = Stepper {
             sys,
             newmark,
             nt: sys.n_track(),
             vehicle,
             track,
             outputs,
-        })
+            couplings: None,
+        };
+        // what the influence vectors leave of the set-up's memory
+        let budget = sys.run.setup_memory_limit - stepper.influence_bytes() as f64;
+        stepper.couplings = CouplingTable::build(
+            &stepper.coupling_inputs(),
+            sys.run.n_steps,
+            budget,
+            progress,
+        )?;
+        Ok(stepper)
+    }
+
+    /// What a step's coupling is made of.
+    fn coupling_inputs(&self) -> CouplingInputs<'_> {
+        CouplingInputs {
+            sys: self.sys,
+            etqv: &self.vehicle.etqv,
+            influence: self.track.as_ref().map(|t| &t.influence),
+        }
+    }
+
+    /// Heap bytes of the contact influence vectors.
+    pub fn influence_bytes(&self) -> usize {
+        self.track.as_ref().map_or(0, |t| t.influence.bytes())
+    }
+
+    /// Heap bytes of the table of the steps' couplings (0 where each block works them out).
+    pub fn coupling_table_bytes(&self) -> usize {
+        self.couplings.as_ref().map_or(0, CouplingTable::bytes)
     }
 
     /// Units of [`Progress`] that [`Self::new`] reports for `sys` (one per rail DOF, whose
@@ -390,42 +406,6 @@ impl<'s> Stepper<'s> {
         hist + solve + contact + update + vehicle
     }
 
-    fn contacts_at(&self, n: usize) -> Option<Contacts> {
-        self.sys
-            .track
-            .as_ref()
-            .map(|t| Contacts::at(t, self.sys, n))
-    }
-
-    /// Contact points (into `s.contacts`), `Y_j = A_t⁻¹ N_j` (into `s.wheels`) and `S⁻¹` (into
-    /// `s.schur_inv`) or its band LU (into `s.schur`) at step `n`.
-    #[inline(always)]
-    fn contact_coupling(&self, n: usize, s: &mut BlockScratch) -> Result<()> {
-        let kh = &self.sys.run.hertz_stiffness;
-        let nw = kh.len();
-        s.schur.copy_from_slice(&self.vehicle.etqv);
-        for (j, k) in kh.iter().enumerate() {
-            s.schur[j * nw + j] += 1.0 / k;
-        }
-        if let (Some(c), Some(t), Some(model)) = (&mut s.contacts, &self.track, &self.sys.track) {
-            c.refill(model, self.sys, n);
-            s.wheels.assemble(&t.influence, c);
-            s.wheels.add_track_compliance(c, &mut s.schur);
-        }
-        // a car's wheels all couple through its bogies, so its S is dense: inverted, and each
-        // column's λ = S⁻¹ g is one n_w × n_w product. A train's S is a band (wheels couple
-        // within a car and, through the track, with their neighbours a few metres away): its
-        // band LU (n_w·b² instead of n_w³, and 2·n_w·b a column instead of n_w²)
-        let b = bandwidth(nw, &s.schur);
-        if b + 1 < nw {
-            s.schur_band = Some(b);
-            band_lu_in_place(nw, b, &mut s.schur, &mut s.schur_inv, SCHUR)
-        } else {
-            s.schur_band = None;
-            invert_into(nw, &mut s.schur, &mut s.schur_inv, SCHUR)
-        }
-    }
-
     /// Contact forces of the current state: `λ_j = k_h (z_wj − N_jᵀ x_t − r_j)`.
     #[inline(always)]
     fn contact_forces_of(
@@ -467,11 +447,12 @@ impl<'s> Stepper<'s> {
         &self,
         n: usize,
         s: &mut BlockScratch,
+        coupling: &StepCoupling,
         xt0: &[Lane],
         lam_max: &mut Row<NL>,
     ) -> Result<()> {
         let (xv0, r, g) = (&s.xv0, &s.r, &mut s.gap);
-        let (contacts, sinv) = (s.contacts.as_ref(), &s.schur_inv);
+        let (contacts, sinv) = (coupling.contacts.as_ref(), &coupling.schur_inv);
         let nw = g.len();
         for l in 0..NL {
             for (j, &wd) in self.sys.vehicle_matrices.wheel_dofs.iter().enumerate() {
@@ -486,12 +467,13 @@ impl<'s> Stepper<'s> {
                     }
                 }
             }
-            if let Some(b) = s.schur_band {
-                // a train: S = L U in band form (see `contact_coupling`); g becomes λ in place
-                band_lu_solve(nw, b, &s.schur, sinv, g);
+            if let Some(b) = coupling.schur_band {
+                // a train: S = L U in band form (see `StepCoupling::compute`); g becomes λ in
+                // place
+                band_lu_solve(nw, b, &coupling.schur, sinv, g);
             }
             for j in 0..nw {
-                let acc = match s.schur_band {
+                let acc = match coupling.schur_band {
                     Some(_) => g[j],
                     None => {
                         let mut acc = ZERO_LANE;
@@ -641,7 +623,11 @@ impl<'s> Stepper<'s> {
         let mut s = BlockScratch::new(self, NL);
         let mut guard = DivergenceGuard::<NL>::new();
 
-        self.record_start::<NL>(&mut st, rest, input, rec, &mut s);
+        // the contact points of t = 0, and where each block works out its steps' coupling, the
+        // buffers it does that in
+        let inputs = self.coupling_inputs();
+        let mut own = StepCoupling::at_step(&inputs, 0);
+        self.record_start::<NL>(&mut st, rest, input, rec, &mut s, &own.contacts);
         // the track rows [ũ | w̃ | b] (b: `ŷ` after the fused pass, `x_t⁰` after the backward
         // sweep, then `x_t`)
         let mut track = self.history_form(&mut st);
@@ -649,9 +635,15 @@ impl<'s> Stepper<'s> {
         self.track_pass::<NL>(false, &mut track);
 
         for n in 1..=self.sys.run.n_steps {
+            let coupling = match &self.couplings {
+                Some(table) => table.at(n),
+                None => {
+                    own.compute(&inputs, n)?;
+                    &own
+                }
+            };
             // predictor: the uncoupled solves x⁰ (the track's forward sweep was done in the
             // history pass)
-            self.contact_coupling(n, &mut s)?;
             self.vehicle.predict::<NL>(&st, &mut s.rhs_v, &mut s.xv0);
             if let Some(t) = &self.track {
                 t.factor
@@ -664,6 +656,7 @@ impl<'s> Stepper<'s> {
             self.solve_contact_forces::<NL>(
                 n,
                 &mut s,
+                coupling,
                 split_rows(&mut track).2,
                 &mut guard.lam_max,
             )?;
@@ -671,8 +664,9 @@ impl<'s> Stepper<'s> {
             // corrector: x = x⁰ + correction; x_t = x_t⁰ + Σ_j Y_j λ_j over the wheels' ranges,
             // then the fused pass moves the history to x_t and forms the next step's
             self.vehicle.correct::<NL>(&s.lam, &mut s.xv0);
-            if s.contacts.is_some() {
-                s.wheels
+            if coupling.contacts.is_some() {
+                coupling
+                    .wheels
                     .add_correction::<NL>(&s.lam, rows_mut(split_rows(&mut track).2));
             }
             let record = n % every == 0;
@@ -710,11 +704,12 @@ impl<'s> Stepper<'s> {
         input: &mut dyn BlockInput,
         rec: &mut dyn Recorder,
         s: &mut BlockScratch,
+        contacts: &Option<Contacts>,
     ) {
         input.irregularity(0, &mut s.r);
-        self.contact_forces_of(st, &s.contacts, &s.r, &mut s.lam);
+        self.contact_forces_of(st, contacts, &s.r, &mut s.lam);
         if rest {
-            self.rest_acceleration::<NL>(st, &s.contacts, &s.lam);
+            self.rest_acceleration::<NL>(st, contacts, &s.lam);
         }
         s.observed.set_from_state(&st.xt, &st.vt, &st.at);
         rec.contact_forces(0, &s.lam);

@@ -64,8 +64,10 @@ pub struct RunParams {
     pub influence_tolerance: f64,
     /// columns marched together by one thread (a multiple of [`crate::scalar::LANES`])
     pub block_columns: usize,
-    /// bytes the set-up's structures (the contact influence vectors) may take; infinite: no
-    /// limit (the Python side passes what its memory_limit leaves after the results)
+    /// bytes the set-up's structures may take: the contact influence vectors (past it the run
+    /// stops), then the table of the steps' contact couplings (where it does not fit, each
+    /// block works them out itself: the same numbers); infinite: no limit (the Python side
+    /// passes what its memory_limit leaves after the results)
     pub setup_memory_limit: f64,
 }
 

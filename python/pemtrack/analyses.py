@@ -139,7 +139,8 @@ def pem(
         (with an executor: after each finished task, ``total`` = number of tasks).
     memory_limit : bytes; a run whose results would need more is refused before it starts, and
         one whose set-up (the contact influence vectors) would need more than the rest stops
-        with a ``MemoryError`` while it sets up.
+        with a ``MemoryError`` while it sets up; what is then left holds the table of the steps'
+        contact coupling where it fits (else each block works it out: the same numbers).
     executor : a :class:`concurrent.futures.Executor` to run the frequency blocks on
         (``None``: here).
     tasks : number of tasks the frequencies are split into with an executor (whole blocks of
