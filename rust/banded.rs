@@ -119,6 +119,41 @@ impl<T: Scalar> SymBanded<T> {
             .flat_map(move |i| (i.saturating_sub(self.kd)..=i).map(move |j| (i, j, self.get(i, j))))
     }
 
+    /// `f(a, b, c)` entry by entry of the band of three matrices of one size and bandwidth (the
+    /// same sums as [`Self::add`] of `f` at each band entry into a zero matrix, without the
+    /// index checks).
+    ///
+    /// # Errors
+    /// When the three differ in size or bandwidth.
+    pub fn combine3<U: Scalar>(
+        a: &Self,
+        b: &Self,
+        c: &Self,
+        f: impl Fn(T, T, T) -> U,
+    ) -> Result<SymBanded<U>> {
+        if (b.n, b.kd) != (a.n, a.kd) || (c.n, c.kd) != (a.n, a.kd) {
+            return Err(CoreError::Internal(format!(
+                "band matrices of sizes {}, {}, {} and bandwidths {}, {}, {} combined",
+                a.n, b.n, c.n, a.kd, b.kd, c.kd
+            )));
+        }
+        let (n, kd) = (a.n, a.kd);
+        let mut out = SymBanded::<U>::zeros(n, kd);
+        for i in 0..n {
+            // row i's entries from column max(0, i − kd): the rest of the row is left of column 0
+            let (first, end) = (i * (kd + 1) + kd - i.min(kd), (i + 1) * (kd + 1));
+            for (o, ((&x, &y), &z)) in out.lower[first..end].iter_mut().zip(
+                a.lower[first..end]
+                    .iter()
+                    .zip(&b.lower[first..end])
+                    .zip(&c.lower[first..end]),
+            ) {
+                *o += f(x, y, z);
+            }
+        }
+        Ok(out)
+    }
+
     /// `L D Lᵀ` factorisation without pivoting (fine for SPD and for the complex-symmetric
     /// dynamic stiffness `K + sC + s²M` of a damped structure).
     ///
@@ -132,21 +167,33 @@ impl<T: Scalar> SymBanded<T> {
         let mut w = vec![T::zero(); kd]; // w[m] = L[i][m] D[m] for the current row
         for i in 0..n {
             let lo = i.saturating_sub(kd);
+            // A[i][i − kd..=i]; the terms m of row i's entry j run over lo..j (j − kd < lo)
+            let a_row = &self.lower[i * (kd + 1)..(i + 1) * (kd + 1)];
             for j in lo..i {
-                let mut s = self.get(i, j);
-                for m in lo.max(j.saturating_sub(kd))..j {
-                    s -= w[m + kd - i] * l[j * kd + (m + kd - j)];
+                let mut s = a_row[j + kd - i];
+                let lj = &l[j * kd + (lo + kd - j)..(j + 1) * kd];
+                for (&wm, &ljm) in w[lo + kd - i..j + kd - i].iter().zip(lj) {
+                    s -= wm * ljm;
                 }
                 // s is L[i][j] D[j]
                 w[j + kd - i] = s;
                 l[i * kd + (j + kd - i)] = s / d[j];
             }
-            let mut dii = self.get(i, i);
-            for m in lo..i {
-                dii -= w[m + kd - i] * l[i * kd + (m + kd - i)];
+            let mut dii = a_row[kd];
+            let li = &l[i * kd + (lo + kd - i)..(i + 1) * kd];
+            for (&wm, &lim) in w[lo + kd - i..kd].iter().zip(li) {
+                dii -= wm * lim;
             }
-            let scale = self.get(i, i).modulus();
-            if !dii.is_finite_value() || dii.modulus() <= 1e-14 * scale || scale == 0.0 {
+            let aii = a_row[kd];
+            // the pivot is clear of zero when its modulus exceeds 1e-14 of its diagonal's; the
+            // bounds settle that without square roots for all but pivots near the threshold
+            let (low, _) = dii.modulus_bounds();
+            let (_, high) = aii.modulus_bounds();
+            let clear = low > 1e-14 * (high * (1.0 + 1e-12)) && high > 0.0 || {
+                let scale = aii.modulus();
+                !(dii.modulus() <= 1e-14 * scale || scale == 0.0)
+            };
+            if !dii.is_finite_value() || !clear {
                 return Err(CoreError::NotPositiveDefinite {
                     matrix: matrix.to_string(),
                     row: i,
@@ -176,6 +223,56 @@ impl<T: Scalar> BandedLdlt<T> {
 
     fn l_at(&self, i: usize, j: usize) -> T {
         self.l[i * self.kd + (j + self.kd - i)]
+    }
+
+    /// Solves `A x = b` in place for `cols` right-hand sides stored row by row (`x[i cols + c]`):
+    /// the operations of [`Self::solve_in_place`] on each column, four columns at a time.
+    pub fn solve_columns_in_place(&self, x: &mut [T], cols: usize) {
+        assert_eq!(x.len(), self.n * cols);
+        let mut c0 = 0;
+        while c0 + 4 <= cols {
+            self.solve_column_group::<4>(x, cols, c0);
+            c0 += 4;
+        }
+        while c0 < cols {
+            self.solve_column_group::<1>(x, cols, c0);
+            c0 += 1;
+        }
+    }
+
+    /// Columns `c0..c0 + C` of [`Self::solve_columns_in_place`].
+    fn solve_column_group<const C: usize>(&self, x: &mut [T], cols: usize, c0: usize) {
+        let kd = self.kd;
+        let at = |i: usize| i * cols + c0;
+        let row = |x: &[T], i: usize| -> [T; C] { std::array::from_fn(|c| x[at(i) + c]) };
+        for i in 0..self.n {
+            let lo = i.saturating_sub(kd);
+            let l = &self.l[i * kd + (lo + kd - i)..(i + 1) * kd];
+            let mut acc = row(x, i);
+            for (j, &lij) in (lo..i).zip(l) {
+                let xj = row(x, j);
+                for c in 0..C {
+                    acc[c] -= lij * xj[c];
+                }
+            }
+            x[at(i)..at(i) + C].copy_from_slice(&acc);
+        }
+        for i in 0..self.n {
+            let di = self.d[i];
+            for v in &mut x[at(i)..at(i) + C] {
+                *v = *v / di;
+            }
+        }
+        for i in (0..self.n).rev() {
+            let mut acc = row(x, i);
+            for j in i + 1..(i + kd + 1).min(self.n) {
+                let (lji, xj) = (self.l_at(j, i), row(x, j));
+                for c in 0..C {
+                    acc[c] -= lji * xj[c];
+                }
+            }
+            x[at(i)..at(i) + C].copy_from_slice(&acc);
+        }
     }
 
     /// Solves `A x = b` in place for one right-hand side.
@@ -889,12 +986,7 @@ mod tests {
 
     #[test]
     fn complex_symmetric_ldlt_solves() {
-        let re = spd(31, 5, 11);
-        let im = spd(31, 5, 12);
-        let mut a = SymBanded::<Complex64>::zeros(31, 5);
-        for (i, j, v) in re.lower_entries() {
-            a.add(i, j, Complex64::new(v, 0.3 * im.get(i, j))).unwrap();
-        }
+        let a = complex_band(31, 5);
         let ldlt = a.factor_ldlt("A").unwrap();
         let b: Vec<Complex64> = (0..31).map(|i| Complex64::new(i as f64, 1.0)).collect();
         let mut x = b.clone();
@@ -903,6 +995,105 @@ mod tests {
         a.matvec(&x, &mut r);
         for i in 0..31 {
             assert!((r[i] - b[i]).norm() < 1e-10 * (1.0 + b[i].norm()));
+        }
+    }
+
+    /// The complex-symmetric matrix of [`complex_symmetric_ldlt_solves`], assembled entry by
+    /// entry with `add`.
+    fn complex_band(n: usize, kd: usize) -> SymBanded<Complex64> {
+        let (re, im) = (spd(n, kd, 11), spd(n, kd, 12));
+        let mut a = SymBanded::<Complex64>::zeros(n, kd);
+        for (i, j, v) in re.lower_entries() {
+            a.add(i, j, Complex64::new(v, 0.3 * im.get(i, j))).unwrap();
+        }
+        a
+    }
+
+    /// Several columns solved together give bitwise each column's own solve (groups of four
+    /// and the columns left over).
+    #[test]
+    fn columns_solved_together_are_each_columns_solve() {
+        let ldlt = complex_band(31, 5).factor_ldlt("A").unwrap();
+        for cols in [1, 3, 4, 6, 9] {
+            let column = |c: usize| -> Vec<Complex64> {
+                (0..31)
+                    .map(|i| {
+                        Complex64::new(
+                            (i * 7 + c * 3) as f64 % 5.0 - 2.0,
+                            c as f64 - 0.5 * i as f64,
+                        )
+                    })
+                    .collect()
+            };
+            let mut together = vec![Complex64::new(0.0, 0.0); 31 * cols];
+            for c in 0..cols {
+                for (i, v) in column(c).into_iter().enumerate() {
+                    together[i * cols + c] = v;
+                }
+            }
+            ldlt.solve_columns_in_place(&mut together, cols);
+            for c in 0..cols {
+                let mut alone = column(c);
+                ldlt.solve_in_place(&mut alone);
+                for i in 0..31 {
+                    assert_eq!(
+                        together[i * cols + c],
+                        alone[i],
+                        "row {i}, column {c} of {cols}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// `combine3` is bitwise the entry-by-entry assembly with `add`, and refuses matrices of
+    /// different shapes.
+    #[test]
+    fn three_band_matrices_combine_entry_by_entry() {
+        let (k, c, m) = (spd(23, 4, 1), spd(23, 4, 2), spd(23, 4, 3));
+        let s = Complex64::new(0.0, 37.5);
+        let f = |k: f64, c: f64, m: f64| Complex64::new(k, 0.0) + s * c + s * s * m;
+        let mut want = SymBanded::<Complex64>::zeros(23, 4);
+        for (((i, j, kv), (_, _, cv)), (_, _, mv)) in k
+            .lower_entries()
+            .zip(c.lower_entries())
+            .zip(m.lower_entries())
+        {
+            want.add(i, j, f(kv, cv, mv)).unwrap();
+        }
+        let got = SymBanded::combine3(&k, &c, &m, f).unwrap();
+        assert!(got == want);
+        assert!(SymBanded::combine3(&k, &spd(23, 3, 2), &m, f).is_err());
+        assert!(SymBanded::combine3(&k, &c, &spd(22, 4, 3), f).is_err());
+    }
+
+    /// A pivot is refused when its modulus is at most 1e-14 of its diagonal's, accepted above:
+    /// on both sides of the threshold, for real and complex matrices.
+    #[test]
+    fn pivots_at_the_threshold_are_judged_by_their_modulus() {
+        for (ratio, refused) in [
+            (0.9e-14, true),
+            (1e-14, true),
+            (1.2e-14, false),
+            (1e-10, false),
+        ] {
+            // [[1, 1], [1, 1 + δ]]: the second pivot is δ, its diagonal 1 + δ
+            let mut a = SymBanded::<f64>::zeros(2, 1);
+            a.add(0, 0, 1.0).unwrap();
+            a.add(1, 0, 1.0).unwrap();
+            a.add(1, 1, 1.0 + ratio).unwrap();
+            assert_eq!(a.factor_ldlt("A").is_err(), refused, "real, δ = {ratio:e}");
+            // the same with a complex pivot δ (3 + 4i)/5 of modulus δ
+            let z = Complex64::new(0.6 * ratio, 0.8 * ratio);
+            let mut b = SymBanded::<Complex64>::zeros(2, 1);
+            b.add(0, 0, Complex64::new(1.0, 0.0)).unwrap();
+            b.add(1, 0, Complex64::new(1.0, 0.0)).unwrap();
+            b.add(1, 1, Complex64::new(1.0, 0.0) + z).unwrap();
+            assert_eq!(
+                b.factor_ldlt("B").is_err(),
+                refused,
+                "complex, δ = {ratio:e}"
+            );
         }
     }
 

@@ -83,14 +83,17 @@ pub fn unit_state(sys: &CoupledSystem, omega: f64) -> Result<HarmonicState> {
             .dynamic_stiffness(s)?
             .factor_ldlt("track dynamic stiffness")?;
         let cts = Contacts::at(track, sys, 0);
-        for pt in &cts.points {
-            let mut y = vec![C64::new(0.0, 0.0); n];
+        // the wheels' unit loads N_j as the columns of one solve, row by row
+        let mut y = vec![C64::new(0.0, 0.0); n * nw];
+        for (j, pt) in cts.points.iter().enumerate() {
             for (&d, &w) in pt.dofs.iter().zip(&pt.shape) {
-                y[d] += C64::new(w, 0.0);
+                y[d * nw + j] += C64::new(w, 0.0);
             }
-            f.solve_in_place(&mut y);
-            y_cols.push(y);
         }
+        f.solve_columns_in_place(&mut y, nw);
+        y_cols = (0..nw)
+            .map(|j| y.iter().skip(j).step_by(nw).copied().collect())
+            .collect();
         for j in 0..nw {
             for k in 0..nw {
                 let pt = &cts.points[j];

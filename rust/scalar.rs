@@ -25,6 +25,9 @@ pub trait Scalar:
     fn from_real(x: f64) -> Self;
     /// Modulus.
     fn modulus(self) -> f64;
+    /// Bounds `(lower, upper)` on the modulus that cost no square root (for a complex number
+    /// the larger part and the sum of the parts).
+    fn modulus_bounds(self) -> (f64, f64);
     fn is_finite_value(self) -> bool;
 }
 
@@ -40,6 +43,9 @@ impl Scalar for f64 {
     }
     fn modulus(self) -> f64 {
         self.abs()
+    }
+    fn modulus_bounds(self) -> (f64, f64) {
+        (self.abs(), self.abs())
     }
     fn is_finite_value(self) -> bool {
         self.is_finite()
@@ -58,6 +64,10 @@ impl Scalar for Complex64 {
     }
     fn modulus(self) -> f64 {
         self.norm()
+    }
+    fn modulus_bounds(self) -> (f64, f64) {
+        let (a, b) = (self.re.abs(), self.im.abs());
+        (a.max(b), a + b)
     }
     fn is_finite_value(self) -> bool {
         self.re.is_finite() && self.im.is_finite()

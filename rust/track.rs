@@ -581,15 +581,10 @@ impl TrackModel {
 
     /// The dynamic stiffness `K + s C + s² M` (`s = iω` for harmonic motion `e^{iωt}`).
     pub fn dynamic_stiffness(&self, s: C64) -> Result<SymBanded<C64>> {
-        let mut a = SymBanded::<C64>::zeros(self.n_dof(), self.stiffness.kd());
-        let entries = self
-            .stiffness
-            .lower_entries()
-            .zip(self.damping.lower_entries().zip(self.mass.lower_entries()));
-        for ((i, j, k), ((_, _, c), (_, _, m))) in entries {
-            a.add(i, j, C64::new(k, 0.0) + s * c + s * s * m)?;
-        }
-        Ok(a)
+        let s2 = s * s;
+        SymBanded::combine3(&self.stiffness, &self.damping, &self.mass, |k, c, m| {
+            C64::new(k, 0.0) + s * c + s2 * m
+        })
     }
 
     /// The springs of set `set`.
