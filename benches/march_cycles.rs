@@ -53,7 +53,12 @@ fn main() {
             quantity: Quantity::Acceleration,
         },
     ];
-    let stepper = Stepper::new(&sys, &requests, &Progress::new()).expect("stepper");
+    let mut stepper = Stepper::new(&sys, &requests, &Progress::new()).expect("stepper");
+    // a run marches many blocks (here: the same one again and again) from one table of the
+    // steps' contact coupling
+    stepper
+        .tabulate_couplings(&Progress::new())
+        .expect("coupling table");
     let progress = Progress::new();
     let nl: usize = std::env::var("NL")
         .ok()

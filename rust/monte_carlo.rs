@@ -207,7 +207,10 @@ fn run_monte_carlo_in(
     // the set-up first, then the march of every sub-block
     let marches: usize = blocks.iter().map(|b| subs_of(b).len()).sum();
     progress.set_total(Stepper::setup_work(sys) + (marches * n_steps) as u64);
-    let stepper = Stepper::new(sys, requests, progress)?;
+    let mut stepper = Stepper::new(sys, requests, progress)?;
+    if marches > rayon::current_num_threads() {
+        stepper.tabulate_couplings(progress)?;
+    }
     let n_times = sys.n_output_times();
     let n_out = stepper.n_outputs();
 

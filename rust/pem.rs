@@ -94,7 +94,10 @@ fn run_pem_in_blocks(
     let blocks = balanced_column_blocks(2 * omegas.len(), width, rayon::current_num_threads());
     // the set-up first, then the march of every block
     progress.set_total(Stepper::setup_work(sys) + (blocks.len() * sys.run.n_steps) as u64);
-    let stepper = Stepper::new(sys, requests, progress)?;
+    let mut stepper = Stepper::new(sys, requests, progress)?;
+    if blocks.len() > rayon::current_num_threads() {
+        stepper.tabulate_couplings(progress)?;
+    }
     let n_times = sys.n_output_times();
     let n_out = stepper.n_outputs();
 
@@ -202,29 +205,40 @@ mod tests {
             &[0.0, 25.0, 50.0],
         )
         .expect("train");
-        let omegas = [3.0, 40.0, 170.0];
-        let amps = [1e-3, 2e-3, 5e-4];
+        // 10 frequencies in blocks of 8 columns on one thread: more blocks than threads
+        let omegas: Vec<f64> = (0..10).map(|k| 3.0 + 19.0 * k as f64).collect();
+        let amps = vec![1e-3; omegas.len()];
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
         for (vehicle, behind) in [(car, 0.0), (train, 50.0)] {
             // the rear car's rear wheel where the car's is in the paper's run
             let mut run = paper::run(300);
             run.lead_start += behind;
             let mut sys =
                 CoupledSystem::new(&vehicle, Some(&paper::track_layout()), &run).expect("system");
-            let full = Stepper::new(&sys, &requests, &Progress::new()).expect("stepper");
-            let (table, influence) = (full.coupling_table_bytes(), full.influence_bytes());
+            let tabled = |sys: &CoupledSystem| {
+                let mut s = Stepper::new(sys, &requests, &Progress::new()).expect("stepper");
+                s.tabulate_couplings(&Progress::new()).expect("table");
+                (s.coupling_table_bytes(), s.influence_bytes())
+            };
+            let run_on_one = |sys: &CoupledSystem| {
+                pool.install(|| {
+                    run_pem_in_blocks(sys, &requests, &omegas, &amps, 8, &Progress::new())
+                        .expect("PEM")
+                        .data
+                })
+            };
+            let (table, influence) = tabled(&sys);
             assert!(
                 table > 0 && influence > 0,
                 "table {table} B, influence {influence} B"
             );
-            let with_table = run_pem(&sys, &requests, &omegas, &amps, &Progress::new())
-                .expect("PEM")
-                .data;
+            let with_table = run_on_one(&sys);
             sys.run.setup_memory_limit = (influence + table / 2) as f64;
-            let tight = Stepper::new(&sys, &requests, &Progress::new()).expect("stepper");
-            assert_eq!(tight.coupling_table_bytes(), 0, "the table does not fit");
-            let without = run_pem(&sys, &requests, &omegas, &amps, &Progress::new())
-                .expect("PEM")
-                .data;
+            assert_eq!(tabled(&sys).0, 0, "the table does not fit");
+            let without = run_on_one(&sys);
             assert!(with_table.iter().any(|z| z.norm() > 0.0));
             assert!(with_table == without, "{} wheels", sys.n_wheels());
         }

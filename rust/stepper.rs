@@ -314,7 +314,7 @@ impl<'s> Stepper<'s> {
             .as_ref()
             .map(|t| TrackOperators::new(t, &newmark, &sys.run, progress))
             .transpose()?;
-        let mut stepper = Stepper {
+        Ok(Stepper {
             sys,
             newmark,
             nt: sys.n_track(),
@@ -322,16 +322,22 @@ impl<'s> Stepper<'s> {
             track,
             outputs,
             couplings: None,
-        };
-        // what the influence vectors leave of the set-up's memory
-        let budget = sys.run.setup_memory_limit - stepper.influence_bytes() as f64;
-        stepper.couplings = CouplingTable::build(
-            &stepper.coupling_inputs(),
-            sys.run.n_steps,
+        })
+    }
+
+    /// Works out the coupling of every step once, for all blocks ([`CouplingTable`]), where it
+    /// fits what the influence vectors leave of the set-up's memory (else each block works it
+    /// out as it goes: the same numbers). Worth it where a run marches more blocks than it has
+    /// threads: each thread marches several, and each block would work every step out again.
+    pub fn tabulate_couplings(&mut self, progress: &Progress) -> Result<()> {
+        let budget = self.sys.run.setup_memory_limit - self.influence_bytes() as f64;
+        self.couplings = CouplingTable::build(
+            &self.coupling_inputs(),
+            self.sys.run.n_steps,
             budget,
             progress,
         )?;
-        Ok(stepper)
+        Ok(())
     }
 
     /// What a step's coupling is made of.

@@ -323,6 +323,20 @@ def test_the_memory_limit_is_configurable():
     assert res.data.nbytes <= need
 
 
+def test_a_memory_limit_that_leaves_no_room_for_the_coupling_table_changes_no_number():
+    # what the results and the influence vectors leave holds the table of the steps' contact
+    # coupling; without room for it each block works the steps out itself, with the same numbers
+    # (a table where a run marches more blocks than it has threads: 40 columns on one thread)
+    case = light_case(n_freq=20)
+    p = pt.plan(case, outputs=OUTPUTS)
+    info = _core.system_info(p)
+    assert info["coupling_table_bytes"] > 0 and info["influence_bytes"] > 0
+    tight = p.pem_bytes() + info["influence_bytes"] + info["coupling_table_bytes"] // 2
+    roomy = pt.pem(case, outputs=OUTPUTS, threads=1)
+    cramped = pt.pem(case, outputs=OUTPUTS, threads=1, memory_limit=tight)
+    assert np.array_equal(roomy.data, cramped.data)
+
+
 def test_a_monte_carlo_run_over_the_memory_limit_is_refused_before_allocating():
     case = pt.Case.paper()
     rss0, t0 = _rss_mib(), time.perf_counter()
