@@ -3,10 +3,12 @@
 //! (see [`crate::stepper`] for the step that uses them), and its table over a run.
 //!
 //! The wheels' positions depend on the step alone, so every block of a run would work out the
-//! same coupling at each step (in the paper's base case about 4 % of a block's march). The
-//! table works it out once per run, in parallel over the steps, and the blocks read it; where
-//! it would not fit the memory left to the set-up, each block works it out itself, with the
-//! same operations, so the numbers do not depend on which way it is done.
+//! same coupling at each step (in the paper's base case about 3 % of a block's march). Where a
+//! run marches more blocks than it has threads, the table works it out once, in parallel over
+//! the steps, and the blocks read it (about 9 kB a step for a car: 52 MB for the base case);
+//! where it would not fit the memory left to the set-up, or the run has a block a thread, each
+//! block works it out itself, with the same operations, so the numbers do not depend on which
+//! way it is done.
 
 use crate::contact::Contacts;
 use crate::dense::{band_lu_in_place, bandwidth, invert_into};
