@@ -5,7 +5,8 @@
 //! The wheels' positions depend on the step alone, so every block of a run would work out the
 //! same coupling at each step (in the paper's base case about 3 % of a block's march). Where a
 //! run marches more blocks than it has threads, the table works it out once, in parallel over
-//! the steps, and the blocks read it (about 9 kB a step for a car: 52 MB for the base case);
+//! the steps, and the blocks read it (about 9 kB a step for a car: 52 MB for the base case,
+//! at most [`MAX_TABLE_BYTES`]);
 //! where it would not fit the memory left to the set-up, or the run has a block a thread, each
 //! block works it out itself, with the same operations, so the numbers do not depend on which
 //! way it is done.
@@ -21,6 +22,11 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// The name the contact Schur complement's errors give it.
 const SCHUR: &str = "contact Schur complement";
+
+/// Bytes the table may take at most, whatever the memory limit leaves: beyond it (a run of
+/// some 28 000 steps of a car) the blocks work the steps out themselves, 2–3 % slower, rather
+/// than hold gigabytes for a long run.
+pub const MAX_TABLE_BYTES: f64 = 256.0 * 1024.0 * 1024.0;
 
 /// Steps a task of the table's build works out in a row (each wheel's rail element is found
 /// from its position at the previous step).
@@ -115,14 +121,19 @@ pub(crate) struct CouplingTable {
 
 impl CouplingTable {
     /// The table of steps `1..=n_steps`, in parallel over chunks of steps; `None` where it
-    /// would need more than `budget` bytes (the blocks then work each step out themselves).
-    /// Stops with [`crate::error::CoreError::Cancelled`] once `progress` is cancelled.
+    /// would need more than `budget` bytes or [`MAX_TABLE_BYTES`] (the blocks then work each
+    /// step out themselves). Stops with [`crate::error::CoreError::Cancelled`] once `progress`
+    /// is cancelled.
     pub(crate) fn build(
         inp: &CouplingInputs,
         n_steps: usize,
         budget: f64,
         progress: &Progress,
     ) -> Result<Option<Self>> {
+        let budget = budget.min(MAX_TABLE_BYTES);
+        if Self::estimate(inp, n_steps)? as f64 > budget {
+            return Ok(None);
+        }
         let (used, over) = (AtomicU64::new(0), AtomicBool::new(false));
         let starts: Vec<usize> = (1..=n_steps).step_by(TABLE_CHUNK).collect();
         let chunks = starts
@@ -148,6 +159,17 @@ impl CouplingTable {
         Ok(Some(CouplingTable {
             steps: chunks.into_iter().flatten().collect(),
         }))
+    }
+
+    /// About the bytes the table of `n_steps` steps takes: `n_steps` times the first step's
+    /// (the influence windows, and so a step's size, change little along a track).
+    pub(crate) fn estimate(inp: &CouplingInputs, n_steps: usize) -> Result<usize> {
+        if n_steps == 0 {
+            return Ok(0);
+        }
+        let mut first = StepCoupling::at_step(inp, 0);
+        first.compute(inp, 1)?;
+        Ok(first.bytes().saturating_mul(n_steps))
     }
 
     /// The coupling of step `n` (`1..=n_steps`).

@@ -482,10 +482,7 @@ fn receptance<'py>(
 #[pyfunction]
 fn system_info<'py>(py: Python<'py>, plan: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
     let sys = system(plan)?;
-    let mut stepper = Stepper::new(&sys, &[], &Progress::new()).map_err(to_py)?;
-    stepper
-        .tabulate_couplings(&Progress::new())
-        .map_err(to_py)?;
+    let stepper = Stepper::new(&sys, &[], &Progress::new()).map_err(to_py)?;
     let d = PyDict::new(py);
     d.set_item("n_track_dof", sys.n_track())?;
     d.set_item("kd", sys.track.as_ref().map_or(0, |t| t.stiffness.kd()))?;
@@ -493,10 +490,13 @@ fn system_info<'py>(py: Python<'py>, plan: &Bound<'py, PyAny>) -> PyResult<Bound
     d.set_item("n_output_times", sys.n_output_times())?;
     d.set_item("flops_per_column_step", stepper.flops_per_column_step())?;
     d.set_item("mean_influence_length", stepper.mean_influence_length())?;
-    // the set-up's memory (no limit here; the table where a run marches more blocks than it has
-    // threads): what a run's memory_limit must leave after its results
+    // the set-up's memory: what a run's memory_limit must leave after its results (the table,
+    // about, where a run marches more blocks than it has threads and it fits)
     d.set_item("influence_bytes", stepper.influence_bytes())?;
-    d.set_item("coupling_table_bytes", stepper.coupling_table_bytes())?;
+    d.set_item(
+        "coupling_table_bytes",
+        stepper.coupling_table_estimate().map_err(to_py)?,
+    )?;
     Ok(d)
 }
 

@@ -354,6 +354,13 @@ impl<'s> Stepper<'s> {
         self.track.as_ref().map_or(0, |t| t.influence.bytes())
     }
 
+    /// About the bytes the table of the steps' couplings takes where it is built (from the
+    /// first step's; [`Self::tabulate_couplings`] builds it only below the set-up's memory limit
+    /// and [`crate::coupling::MAX_TABLE_BYTES`]).
+    pub fn coupling_table_estimate(&self) -> Result<usize> {
+        CouplingTable::estimate(&self.coupling_inputs(), self.sys.run.n_steps)
+    }
+
     /// Heap bytes of the table of the steps' couplings (0 where each block works them out).
     pub fn coupling_table_bytes(&self) -> usize {
         self.couplings.as_ref().map_or(0, CouplingTable::bytes)
