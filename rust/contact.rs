@@ -29,8 +29,8 @@ pub fn hertz_stiffness(
     Ok(1.5 / g * static_wheel_load.cbrt())
 }
 
-/// The contact points of every wheel at one instant (a block's march refills the same one
-/// every step: no allocation in the step loop).
+/// The contact points of every wheel at one instant (refilled in place from step to step: no
+/// allocation).
 #[derive(Clone, Debug)]
 pub struct Contacts {
     pub points: Vec<RailPoint>,

@@ -131,7 +131,8 @@ impl CouplingTable {
         progress: &Progress,
     ) -> Result<Option<Self>> {
         let budget = budget.min(MAX_TABLE_BYTES);
-        if Self::estimate(inp, n_steps)? as f64 > budget {
+        // a rigid track's coupling is the same at every step: nothing to table
+        if inp.influence.is_none() || Self::estimate(inp, n_steps)? as f64 > budget {
             return Ok(None);
         }
         let (used, over) = (AtomicU64::new(0), AtomicBool::new(false));
@@ -161,15 +162,20 @@ impl CouplingTable {
         }))
     }
 
-    /// About the bytes the table of `n_steps` steps takes: `n_steps` times the first step's
-    /// (the influence windows, and so a step's size, change little along a track).
+    /// About the bytes the table of `n_steps` steps takes: `n_steps` times the largest of the
+    /// first, middle and last steps' (a wheel near a rail end has a shorter influence window, so
+    /// the first step alone would underestimate); 0 on a rigid track, which has no table.
     pub(crate) fn estimate(inp: &CouplingInputs, n_steps: usize) -> Result<usize> {
-        if n_steps == 0 {
+        if n_steps == 0 || inp.influence.is_none() {
             return Ok(0);
         }
-        let mut first = StepCoupling::at_step(inp, 0);
-        first.compute(inp, 1)?;
-        Ok(first.bytes().saturating_mul(n_steps))
+        let mut largest = 0;
+        for n in [1, n_steps.div_ceil(2), n_steps] {
+            let mut step = StepCoupling::at_step(inp, n - 1);
+            step.compute(inp, n)?;
+            largest = largest.max(step.bytes());
+        }
+        Ok(largest.saturating_mul(n_steps))
     }
 
     /// The coupling of step `n` (`1..=n_steps`).

@@ -16,9 +16,9 @@
 //!    with the update and the forward sweep), [`contact`] (Hertz spring, shape functions at the
 //!    moving wheel), [`influence`] (how the contact forces move the track), [`coupling`] (the
 //!    column-independent part of each step's contact coupling, tabled once a run),
-//!    [`observation`] (what a step records), [`block`] (a block's state, input and recorder), [`stepper`] (the coupled
-//!    step, contact coupled exactly by a Schur complement on the four wheel–rail forces, and
-//!    its march), [`harmonic`] (the frozen-contact steady state used as a start) and
+//!    [`observation`] (what a step records), [`block`] (a block's state, input and
+//!    recorder), [`stepper`] (the coupled step, contact coupled exactly by a Schur complement
+//!    on the four wheel–rail forces, and its march), [`harmonic`] (the frozen-contact steady state used as a start) and
 //!    [`outputs`] (the linear functionals that are stored);
 //! 4. drivers — [`excitation`] (pseudo and sampled irregularity inputs), [`schedule`] (column
 //!    blocks and their queue over threads), [`pem`], [`monte_carlo`], with [`progress`] for

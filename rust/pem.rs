@@ -240,7 +240,14 @@ mod tests {
             assert_eq!(tabled(&sys).0, 0, "the table does not fit");
             let without = run_on_one(&sys);
             assert!(with_table.iter().any(|z| z.norm() > 0.0));
-            assert!(with_table == without, "{} wheels", sys.n_wheels());
+            let bits = |d: &[C64]| -> Vec<(u64, u64)> {
+                d.iter().map(|z| (z.re.to_bits(), z.im.to_bits())).collect()
+            };
+            assert!(
+                bits(&with_table) == bits(&without),
+                "{} wheels",
+                sys.n_wheels()
+            );
         }
     }
 

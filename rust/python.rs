@@ -490,8 +490,9 @@ fn system_info<'py>(py: Python<'py>, plan: &Bound<'py, PyAny>) -> PyResult<Bound
     d.set_item("n_output_times", sys.n_output_times())?;
     d.set_item("flops_per_column_step", stepper.flops_per_column_step())?;
     d.set_item("mean_influence_length", stepper.mean_influence_length())?;
-    // the set-up's memory: what a run's memory_limit must leave after its results (the table,
-    // about, where a run marches more blocks than it has threads and it fits)
+    // the set-up's memory: what a run's memory_limit must leave after its results. The table's
+    // is an estimate; a run builds it only where it marches more blocks than it has threads and
+    // the table fits both what the limit leaves and coupling::MAX_TABLE_BYTES
     d.set_item("influence_bytes", stepper.influence_bytes())?;
     d.set_item(
         "coupling_table_bytes",

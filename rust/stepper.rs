@@ -15,13 +15,15 @@
 //!
 //! ## A step
 //! 1. predictor: the uncoupled solves `x⁰ = A⁻¹ b` of vehicle and track;
-//! 2. contact: the contact points, the Schur complement `S`, and the forces `λ` of every column;
+//! 2. contact: the contact points, the Schur complement `S` (both from the run's table of them
+//!    where it has one, see [`crate::coupling`]), and the forces `λ` of every column;
 //! 3. corrector: `x = x⁰ + (correction by λ)` (for the track `Σ_j Y_j λ_j` over each wheel's
 //!    range), then the fused pass that moves the track's history and forms the next step's;
 //! 4. record: contact forces every step, outputs every `output_every` steps.
 //!
 //! All buffers of a block (`BlockScratch`, and the track rows `[ũ | w̃ | b]` of the fused pass)
-//! are allocated before its first step.
+//! are allocated before its first step; without a table, the wheels' `Y_j` grow to their
+//! ranges in the first steps and are reused after.
 
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::block::{BlockInput, BlockState, Recorder};

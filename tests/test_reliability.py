@@ -334,7 +334,12 @@ def test_a_memory_limit_that_leaves_no_room_for_the_coupling_table_changes_no_nu
     tight = p.pem_bytes() + info["influence_bytes"] + info["coupling_table_bytes"] // 2
     roomy = pt.pem(case, outputs=OUTPUTS, threads=1)
     cramped = pt.pem(case, outputs=OUTPUTS, threads=1, memory_limit=tight)
-    assert np.array_equal(roomy.data, cramped.data)
+
+    # bit for bit (equality alone would take -0.0 for +0.0)
+    def bits(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a).view(np.uint64)
+
+    assert np.array_equal(bits(roomy.data), bits(cramped.data))
 
 
 def test_a_monte_carlo_run_over_the_memory_limit_is_refused_before_allocating():
