@@ -179,12 +179,12 @@ impl<T: Scalar> SymBanded<T> {
                 w[j + kd - i] = s;
                 l[i * kd + (j + kd - i)] = s / d[j];
             }
-            let mut dii = a_row[kd];
+            let aii = a_row[kd];
+            let mut dii = aii;
             let li = &l[i * kd + (lo + kd - i)..(i + 1) * kd];
             for (&wm, &lim) in w[lo + kd - i..kd].iter().zip(li) {
                 dii -= wm * lim;
             }
-            let aii = a_row[kd];
             // the pivot is clear of zero when its modulus exceeds 1e-14 of its diagonal's; the
             // bounds settle that without square roots for all but pivots near the threshold
             let (low, _) = dii.modulus_bounds();

@@ -17,6 +17,7 @@ use crate::error::Result;
 use crate::influence::{RailInfluence, WheelInfluence};
 use crate::progress::Progress;
 use crate::system::CoupledSystem;
+use crate::track::RailPoint;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -105,7 +106,9 @@ impl StepCoupling {
     /// Heap bytes this step holds.
     fn bytes(&self) -> usize {
         let f = std::mem::size_of::<f64>();
-        let points = self.contacts.as_ref().map_or(0, |c| c.points.len() * 72);
+        // a point and its element hint (`Contacts`)
+        let point = std::mem::size_of::<RailPoint>() + std::mem::size_of::<usize>();
+        let points = self.contacts.as_ref().map_or(0, |c| c.points.len() * point);
         std::mem::size_of::<Self>()
             + self.wheels.bytes()
             + (self.schur.len() + self.schur_inv.len()) * f

@@ -75,7 +75,8 @@ pub fn unit_state(sys: &CoupledSystem, omega: f64) -> Result<HarmonicState> {
         }
         *smat.at_mut(j, j) += C64::new(1.0 / sys.run.hertz_stiffness[j], 0.0);
     }
-    let mut y_cols: Vec<Vec<C64>> = Vec::new();
+    // Y = A_t⁻¹ N, the wheels' columns row by row (`y[d n_w + j]`)
+    let mut y: Vec<C64> = Vec::new();
     let mut contacts = None;
     if let Some(track) = &sys.track {
         let n = track.n_dof();
@@ -83,23 +84,20 @@ pub fn unit_state(sys: &CoupledSystem, omega: f64) -> Result<HarmonicState> {
             .dynamic_stiffness(s)?
             .factor_ldlt("track dynamic stiffness")?;
         let cts = Contacts::at(track, sys, 0);
-        // the wheels' unit loads N_j as the columns of one solve, row by row
-        let mut y = vec![C64::new(0.0, 0.0); n * nw];
+        // the wheels' unit loads N_j as the columns of one solve
+        y = vec![C64::new(0.0, 0.0); n * nw];
         for (j, pt) in cts.points.iter().enumerate() {
             for (&d, &w) in pt.dofs.iter().zip(&pt.shape) {
                 y[d * nw + j] += C64::new(w, 0.0);
             }
         }
         f.solve_columns_in_place(&mut y, nw);
-        y_cols = (0..nw)
-            .map(|j| y.iter().skip(j).step_by(nw).copied().collect())
-            .collect();
         for j in 0..nw {
             for k in 0..nw {
                 let pt = &cts.points[j];
                 let mut v = C64::new(0.0, 0.0);
                 for (&d, &w) in pt.dofs.iter().zip(&pt.shape) {
-                    v += y_cols[k][d] * w;
+                    v += y[d * nw + k] * w;
                 }
                 *smat.at_mut(j, k) += v;
             }
@@ -118,8 +116,9 @@ pub fn unit_state(sys: &CoupledSystem, omega: f64) -> Result<HarmonicState> {
     let n = sys.n_track();
     let mut xt = vec![C64::new(0.0, 0.0); n];
     if contacts.is_some() {
-        for (y, l) in y_cols.iter().zip(&lambda) {
-            for (x, yi) in xt.iter_mut().zip(y) {
+        // each row adds the wheels in order, as a loop over the wheels' columns would
+        for (x, yr) in xt.iter_mut().zip(y.chunks_exact(nw)) {
+            for (yi, l) in yr.iter().zip(&lambda) {
                 *x += *yi * *l;
             }
         }

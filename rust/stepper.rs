@@ -327,9 +327,9 @@ impl<'s> Stepper<'s> {
         })
     }
 
-    /// Works out the coupling of every step once, for all blocks ([`CouplingTable`]), where it
-    /// fits what the influence vectors leave of the set-up's memory (else each block works it
-    /// out as it goes: the same numbers). Worth it where a run marches more blocks than it has
+    /// Works out the coupling of every step once, for all blocks (`coupling::CouplingTable`),
+    /// where it fits what the influence vectors leave of the set-up's memory (else each block
+    /// works it out as it goes: the same numbers). Worth it where a run marches more blocks than it has
     /// threads: each thread marches several, and each block would work every step out again.
     pub fn tabulate_couplings(&mut self, progress: &Progress) -> Result<()> {
         let budget = self.sys.run.setup_memory_limit - self.influence_bytes() as f64;
@@ -356,9 +356,9 @@ impl<'s> Stepper<'s> {
         self.track.as_ref().map_or(0, |t| t.influence.bytes())
     }
 
-    /// About the bytes the table of the steps' couplings takes where it is built (from the
-    /// first step's; [`Self::tabulate_couplings`] builds it only below the set-up's memory limit
-    /// and [`crate::coupling::MAX_TABLE_BYTES`]).
+    /// About the bytes the table of the steps' couplings takes where it is built (see
+    /// `CouplingTable::estimate`; [`Self::tabulate_couplings`] builds it only below the
+    /// set-up's memory limit and [`crate::coupling::MAX_TABLE_BYTES`]).
     pub fn coupling_table_estimate(&self) -> Result<usize> {
         CouplingTable::estimate(&self.coupling_inputs(), self.sys.run.n_steps)
     }
