@@ -257,20 +257,74 @@ impl RailInfluence {
 pub(crate) struct WheelInfluence {
     pub(crate) y: Vec<Vec<f64>>,
     pub(crate) range: Vec<(usize, usize)>,
+    /// the rows the ranges cover, cut where a range starts or ends (see [`Self::index_runs`])
+    runs: Vec<CoverRun>,
+    /// each run's wheels, ascending: `run_wheels[run.first..run.end]`
+    run_wheels: Vec<u32>,
 }
+
+/// Rows `lo..hi` that the same wheels reach (`first..end` into
+/// [`WheelInfluence::run_wheels`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct CoverRun {
+    lo: u32,
+    hi: u32,
+    first: u32,
+    end: u32,
+}
+
+/// Wheels a run's rows take in one pass over them (their forces held in registers).
+const RUN_WHEELS: usize = 4;
 
 impl WheelInfluence {
     pub(crate) fn empty(n_wheels: usize) -> Self {
         WheelInfluence {
             y: vec![Vec::new(); n_wheels],
             range: vec![(0, 0); n_wheels],
+            runs: Vec::new(),
+            run_wheels: Vec::new(),
         }
     }
 
     /// Heap bytes of the vectors.
     pub(crate) fn bytes(&self) -> usize {
         let f = std::mem::size_of::<f64>();
-        self.y.iter().map(|y| y.len() * f + 40).sum()
+        self.y.iter().map(|y| y.len() * f + 40).sum::<usize>()
+            + self.runs.len() * std::mem::size_of::<CoverRun>()
+            + self.run_wheels.len() * std::mem::size_of::<u32>()
+    }
+
+    /// Cuts the rows the ranges cover into runs that the same wheels reach, for
+    /// [`Self::add_correction`]: the cut points are the ranges' ends; a run's wheels ascend.
+    pub(crate) fn index_runs(&mut self) {
+        let at = |i: usize| u32::try_from(i).expect("track rows and wheels fit u32");
+        let mut cuts: Vec<usize> = self
+            .range
+            .iter()
+            .filter(|(lo, hi)| lo < hi)
+            .flat_map(|&(lo, hi)| [lo, hi])
+            .collect();
+        cuts.sort_unstable();
+        cuts.dedup();
+        self.runs.clear();
+        self.run_wheels.clear();
+        for w in cuts.windows(2) {
+            let first = self.run_wheels.len();
+            // the ranges start and end at cuts: one that holds row w[0] holds the whole run
+            for (j, &(lo, hi)) in self.range.iter().enumerate() {
+                if lo <= w[0] && w[0] < hi {
+                    self.run_wheels.push(at(j));
+                }
+            }
+            if self.run_wheels.len() > first {
+                self.runs.push(CoverRun {
+                    lo: at(w[0]),
+                    hi: at(w[1]),
+                    first: at(first),
+                    end: at(self.run_wheels.len()),
+                });
+            }
+        }
     }
 
     /// `Y_j = Σ_d N_jd g_d` over the rail DOFs `d` of contact point `j`, on the union of their
@@ -304,24 +358,60 @@ impl WheelInfluence {
             }
             *range = (lo, hi);
         }
+        self.index_runs();
     }
 
     /// The contact correction of the track's uncoupled solve, `x += Σ_j Y_j λ_j` on the rows of
-    /// `x` (`λ_j`: `lam[j * NL ..][..NL]`): wheel after wheel, each over its range, so a row that
-    /// several wheels reach adds them in ascending order. A loop of its own over each range, not
-    /// a test in every row of the history pass: that cost a train's pass 15 % and the paper car's
-    /// march 5 % (`march_cycles`: 36.6 against 38.5 ns a row-step).
+    /// `x` (`λ_j`: `lam[j * NL ..][..NL]`); a row that several wheels reach adds them in
+    /// ascending order. Run by run of rows that the same wheels reach ([`Self::index_runs`]),
+    /// each row read and written once for up to [`RUN_WHEELS`] wheels: the rows stream from the
+    /// L2 cache, and the paper car's two wheels a bogie reach nearly the same rows (a wheel
+    /// after another over its whole range took 1.7x as long). A loop of its own, not a test in
+    /// every row of the history pass: that cost a train's pass 15 % and the paper car's march
+    /// 5 % (`march_cycles`: 36.6 against 38.5 ns a row-step).
     #[inline(always)]
     pub(crate) fn add_correction<const NL: usize>(&self, lam: &[Lane], x: &mut [Row<NL>]) {
-        for (j, (yj, &(lo, hi))) in self.y.iter().zip(&self.range).enumerate() {
-            let lj: &[Lane] = &lam[j * NL..(j + 1) * NL];
-            for (row, &yi) in x[lo..hi].iter_mut().zip(yj) {
+        for run in &self.runs {
+            let (lo, hi) = (run.lo as usize, run.hi as usize);
+            for wheels in self.run_wheels[run.first as usize..run.end as usize].chunks(RUN_WHEELS) {
+                match wheels.len() {
+                    1 => self.add_run::<NL, 1>(lam, &mut x[lo..hi], lo, wheels),
+                    2 => self.add_run::<NL, 2>(lam, &mut x[lo..hi], lo, wheels),
+                    3 => self.add_run::<NL, 3>(lam, &mut x[lo..hi], lo, wheels),
+                    _ => self.add_run::<NL, RUN_WHEELS>(lam, &mut x[lo..hi], lo, wheels),
+                }
+            }
+        }
+    }
+
+    /// `x += Σ_m Y_wm λ_wm` on the rows `x` of a run that starts at row `lo`, wheels `w`
+    /// (`K` of them) in order.
+    #[inline(always)]
+    fn add_run<const NL: usize, const K: usize>(
+        &self,
+        lam: &[Lane],
+        x: &mut [Row<NL>],
+        lo: usize,
+        w: &[u32],
+    ) {
+        let ys: [&[f64]; K] = std::array::from_fn(|m| {
+            let j = w[m] as usize;
+            let start = lo - self.range[j].0;
+            &self.y[j][start..start + x.len()]
+        });
+        let ls: [Row<NL>; K] =
+            std::array::from_fn(|m| std::array::from_fn(|g| lam[w[m] as usize * NL + g]));
+        for (i, row) in x.iter_mut().enumerate() {
+            let mut r = *row;
+            for (y, l) in ys.iter().zip(&ls) {
+                let yi = y[i];
                 for g in 0..NL {
                     for q in 0..LANES {
-                        row[g][q] = yi.mul_add(lj[g][q], row[g][q]);
+                        r[g][q] = yi.mul_add(l[g][q], r[g][q]);
                     }
                 }
             }
+            *row = r;
         }
     }
 
@@ -422,12 +512,23 @@ mod tests {
 
     /// The correction adds `Y_j λ_j` of every wheel whose range covers a row, in ascending wheel
     /// order, bit for bit as a sum written out row by row (overlapping, nested, touching, empty
-    /// and disjoint ranges).
+    /// and disjoint ranges, and rows that more than [`RUN_WHEELS`] wheels reach).
     #[test]
     fn the_correction_adds_the_covering_wheels_in_order() {
-        let (n, nw) = (60, 6);
+        // rows 14 and 15 are reached by five wheels: more than a run takes in one pass
+        let (n, nw) = (60, 9);
         let mut w = WheelInfluence::empty(nw);
-        w.range = vec![(40, 55), (30, 50), (0, 0), (10, 20), (20, 25), (12, 18)];
+        w.range = vec![
+            (40, 55),
+            (30, 50),
+            (0, 0),
+            (10, 20),
+            (20, 25),
+            (12, 18),
+            (5, 45),
+            (14, 16),
+            (0, 60),
+        ];
         for (j, &(lo, hi)) in w.range.clone().iter().enumerate() {
             w.y[j] = (lo..hi)
                 .map(|i| 1.0 / (1.0 + (i * 7 + j * 3) as f64))
@@ -439,6 +540,7 @@ mod tests {
         let start: Vec<Row<2>> = (0..n)
             .map(|i| std::array::from_fn(|g| std::array::from_fn(|q| (i + g + q) as f64 * 1e-3)))
             .collect();
+        w.index_runs();
         let mut x = start.clone();
         w.add_correction::<2>(&lam, &mut x);
         for i in 0..n {
