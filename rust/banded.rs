@@ -125,6 +125,8 @@ impl<T: Scalar> SymBanded<T> {
     ///
     /// # Errors
     /// When the three differ in size or bandwidth.
+    // inlined into each instruction-set version of the steady start (`harmonic::unit_state`)
+    #[inline(always)]
     pub fn combine3<U: Scalar>(
         a: &Self,
         b: &Self,
@@ -160,6 +162,8 @@ impl<T: Scalar> SymBanded<T> {
     /// # Errors
     /// [`CoreError::NotPositiveDefinite`] when a pivot vanishes (relative to its diagonal) or
     /// is not finite; `matrix` names the matrix in the message.
+    // inlined into each instruction-set version of the steady start (`harmonic::unit_state`)
+    #[inline(always)]
     pub fn factor_ldlt(&self, matrix: &str) -> Result<BandedLdlt<T>> {
         let (n, kd) = (self.n, self.kd);
         let mut l = vec![T::zero(); n * kd];
@@ -227,6 +231,8 @@ impl<T: Scalar> BandedLdlt<T> {
 
     /// Solves `A x = b` in place for `cols` right-hand sides stored row by row (`x[i cols + c]`):
     /// the operations of [`Self::solve_in_place`] on each column, four columns at a time.
+    // inlined into each instruction-set version of the steady start (`harmonic::unit_state`)
+    #[inline(always)]
     pub fn solve_columns_in_place(&self, x: &mut [T], cols: usize) {
         assert_eq!(x.len(), self.n * cols);
         let mut c0 = 0;
@@ -241,6 +247,7 @@ impl<T: Scalar> BandedLdlt<T> {
     }
 
     /// Columns `c0..c0 + C` of [`Self::solve_columns_in_place`].
+    #[inline(always)]
     fn solve_column_group<const C: usize>(&self, x: &mut [T], cols: usize, c0: usize) {
         let kd = self.kd;
         let at = |i: usize| i * cols + c0;
@@ -1007,6 +1014,63 @@ mod tests {
             a.add(i, j, Complex64::new(v, 0.3 * im.get(i, j))).unwrap();
         }
         a
+    }
+
+    /// The textbook row-by-row `L D Lᵀ` (dense storage): each entry `L[i][j] D[j] = A[i][j] −
+    /// Σ_m L[i][m] D[m] · L[j][m]` over ascending `m`, then `D[i]`.
+    fn row_by_row_ldlt<T: Scalar>(a: &SymBanded<T>) -> (Vec<T>, Vec<T>) {
+        let (n, kd) = (a.n(), a.kd());
+        let (mut l, mut d) = (vec![T::zero(); n * n], vec![T::zero(); n]);
+        for i in 0..n {
+            let lo = i.saturating_sub(kd);
+            let mut w = vec![T::zero(); n];
+            for j in lo..i {
+                let mut s = a.get(i, j);
+                for m in lo..j {
+                    s -= w[m] * l[j * n + m];
+                }
+                w[j] = s;
+                l[i * n + j] = s / d[j];
+            }
+            let mut dii = a.get(i, i);
+            for m in lo..i {
+                dii -= w[m] * l[i * n + m];
+            }
+            d[i] = dii;
+        }
+        (l, d)
+    }
+
+    /// The factor, two rows at a time, is the row-by-row one bit for bit: real and complex,
+    /// odd and even sizes, bands of 0, 1, 2 and 11 and one wider than the matrix.
+    #[test]
+    fn the_factor_is_the_row_by_row_one_bit_for_bit() {
+        fn check<T: Scalar + std::fmt::Debug>(a: &SymBanded<T>, bits: impl Fn(T) -> (u64, u64)) {
+            let f = a.factor_ldlt("A").expect("factor");
+            let (l, d) = row_by_row_ldlt(a);
+            let n = a.n();
+            for i in 0..n {
+                assert_eq!(bits(f.d[i]), bits(d[i]), "D[{i}], n {n}, kd {}", a.kd());
+                for j in i.saturating_sub(a.kd())..i {
+                    assert_eq!(bits(f.l_at(i, j)), bits(l[i * n + j]), "L[{i}][{j}]");
+                }
+            }
+        }
+        for (n, kd) in [
+            (1, 0),
+            (7, 0),
+            (2, 1),
+            (9, 1),
+            (10, 2),
+            (57, 11),
+            (60, 11),
+            (5, 8),
+        ] {
+            check(&spd(n, kd, 5), |v: f64| (v.to_bits(), 0));
+            check(&complex_band(n, kd), |v: Complex64| {
+                (v.re.to_bits(), v.im.to_bits())
+            });
+        }
     }
 
     /// Several columns solved together give bitwise each column's own solve (groups of four

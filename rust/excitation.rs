@@ -10,11 +10,12 @@ use num_complex::Complex64 as C64;
 /// Pseudo excitation of frequencies `k0 .. k0 + nf` in cos/sin column pairs: column `2i` gets
 /// `α_k cos(ω_k (t − t_j))`, column `2i + 1` gets `α_k sin(ω_k (t − t_j))` (times the ramp),
 /// so that the pseudo response is `ũ = u_cos + i u_sin`. Unused columns stay zero.
+/// `e^{iω_k t}` comes from [`StepPhasors`].
 pub struct PseudoExcitation<'a> {
-    omegas: &'a [f64],
     amplitudes: &'a [f64],
     /// `e^{−iω_k t_j}`, `[k][j]`: a step needs one `e^{iω_k t}` per frequency
     lag_phasors: Vec<Vec<C64>>,
+    phasors: StepPhasors<'a>,
     dt: f64,
     start: Start,
     nl: usize,
@@ -35,9 +36,9 @@ impl<'a> PseudoExcitation<'a> {
             .map(|&w| lags.iter().map(|t| C64::from_polar(1.0, -w * t)).collect())
             .collect();
         PseudoExcitation {
-            omegas,
             amplitudes,
             lag_phasors,
+            phasors: StepPhasors::new(omegas, dt),
             dt,
             start,
             nl,
@@ -52,8 +53,9 @@ impl BlockInput for PseudoExcitation<'_> {
         for v in r.iter_mut() {
             *v = [0.0; LANES];
         }
-        for (i, (&w, &a)) in self.omegas.iter().zip(self.amplitudes).enumerate() {
-            let now = C64::from_polar(ramp * a, w * t);
+        let now = self.phasors.at(n);
+        for (i, (&now, &a)) in now.iter().zip(self.amplitudes).enumerate() {
+            let now = now * (ramp * a);
             for (j, &lag) in self.lag_phasors[i].iter().enumerate() {
                 let z = now * lag;
                 let (cc, cs) = (2 * i, 2 * i + 1);
@@ -83,11 +85,9 @@ pub fn random_phase(seed: u64, sample: u64, k: u64) -> f64 {
 /// Monte Carlo samples by harmonic superposition, evaluated at each wheel's actual position:
 /// `r_s(x_j(t)) = Σ_k a_k cos(Ω_k x_j(t) + φ_ks)`, `a_k = sqrt(2 S(Ω_k) ΔΩ_k)`.
 ///
-/// `Ω_k x_j(t) = Ω_k x_j(0) + ω_k t`, so each step needs `e^{iω_k t}` once per frequency and a
-/// complex product per wheel; the phases are lanes of `cos φ`, `sin φ` per frequency.
-/// `e^{iω_k t}` advances by one rotation `e^{iω_k Δt}` a step and is evaluated afresh every
-/// [`REANCHOR`] steps, which bounds the rounding drift to about 1e-14 (no more than the direct
-/// evaluation's own rounding of `ω_k t`).
+/// `Ω_k x_j(t) = Ω_k x_j(0) + ω_k t`, so each step needs `e^{iω_k t}` once per frequency
+/// ([`StepPhasors`]) and a complex product per wheel; the phases are lanes of `cos φ`, `sin φ`
+/// per frequency.
 pub struct SampledIrregularity<'a> {
     pub omegas: &'a [f64],
     pub amplitudes: &'a [f64],
@@ -101,17 +101,58 @@ pub struct SampledIrregularity<'a> {
     pub dt: f64,
     pub start: Start,
     pub nl: usize,
-    /// `e^{iω_k Δt}` and `e^{iω_k t}` at step `step`
-    rotation: Vec<C64>,
-    now: Vec<C64>,
-    step: Option<usize>,
+    phasors: StepPhasors<'a>,
     /// `a_k e^{iΩ_k x_j(t)}` of the current step, `[j][k]` as real and imaginary parts
     z_re: Vec<f64>,
     z_im: Vec<f64>,
 }
 
-/// Steps between exact evaluations of `e^{iω_k t}` in [`SampledIrregularity`].
+/// Steps between exact evaluations of `e^{iω_k t}` in [`StepPhasors`].
 const REANCHOR: usize = 64;
+
+/// `e^{iω_k t}` at the steps of a march: advanced by one rotation `e^{iω_k Δt}` from the step
+/// before and evaluated afresh every [`REANCHOR`] steps (and at a step that does not follow the
+/// last one), which bounds the rounding drift to about 1e-14, no more than the direct
+/// evaluation's own rounding of `ω_k t`; a complex product a frequency and step instead of a
+/// sine and cosine (these took 0.7 % of a PEM run).
+pub struct StepPhasors<'a> {
+    omegas: &'a [f64],
+    dt: f64,
+    /// `e^{iω_k Δt}`, and `e^{iω_k t}` at step `step`
+    rotation: Vec<C64>,
+    now: Vec<C64>,
+    step: Option<usize>,
+}
+
+impl<'a> StepPhasors<'a> {
+    pub fn new(omegas: &'a [f64], dt: f64) -> Self {
+        StepPhasors {
+            omegas,
+            dt,
+            rotation: omegas
+                .iter()
+                .map(|w| C64::from_polar(1.0, w * dt))
+                .collect(),
+            now: vec![C64::new(1.0, 0.0); omegas.len()],
+            step: None,
+        }
+    }
+
+    /// `e^{iω_k n Δt}` for every `k`.
+    pub fn at(&mut self, n: usize) -> &[C64] {
+        let sequential = self.step.is_some_and(|s| s + 1 == n) && !n.is_multiple_of(REANCHOR);
+        let t = n as f64 * self.dt;
+        for (k, now) in self.now.iter_mut().enumerate() {
+            *now = if sequential {
+                *now * self.rotation[k]
+            } else {
+                C64::from_polar(1.0, self.omegas[k] * t)
+            };
+        }
+        self.step = Some(n);
+        &self.now
+    }
+}
 
 impl<'a> SampledIrregularity<'a> {
     /// Samples `first .. first + count` of the ensemble `seed` (further lanes stay zero).
@@ -141,6 +182,7 @@ impl<'a> SampledIrregularity<'a> {
         }
         let dt = sys.run.dt;
         SampledIrregularity {
+            phasors: StepPhasors::new(omegas, dt),
             omegas,
             amplitudes,
             start_phasors,
@@ -150,12 +192,6 @@ impl<'a> SampledIrregularity<'a> {
             dt,
             start: sys.run.start,
             nl,
-            rotation: omegas
-                .iter()
-                .map(|w| C64::from_polar(1.0, w * dt))
-                .collect(),
-            now: vec![C64::new(1.0, 0.0); omegas.len()],
-            step: None,
             z_re: vec![0.0; x0.len() * omegas.len()],
             z_im: vec![0.0; x0.len() * omegas.len()],
         }
@@ -232,17 +268,9 @@ impl BlockInput for SampledIrregularity<'_> {
     fn irregularity(&mut self, n: usize, r: &mut [Lane]) {
         let t = n as f64 * self.dt;
         let ramp = self.start.ramp(t);
-        let sequential = self.step.is_some_and(|s| s + 1 == n) && !n.is_multiple_of(REANCHOR);
-        for (k, now) in self.now.iter_mut().enumerate() {
-            *now = if sequential {
-                *now * self.rotation[k]
-            } else {
-                C64::from_polar(1.0, self.omegas[k] * t)
-            };
-        }
-        self.step = Some(n);
         let nk = self.omegas.len();
-        for (k, (&now, &a)) in self.now.iter().zip(self.amplitudes).enumerate() {
+        let now = self.phasors.at(n);
+        for (k, (&now, &a)) in now.iter().zip(self.amplitudes).enumerate() {
             let rot = now * (ramp * a);
             for j in 0..self.n_wheels {
                 // a cos(θ + φ) = Re(z) cos φ − Im(z) sin φ with z = a e^{iθ}
@@ -276,23 +304,17 @@ mod tests {
     /// reset at every re-anchor, so `|now − e^{iωt}| ≤ (4 (REANCHOR − 1) + 2) ε` at any step.
     #[test]
     fn rotation_stays_within_its_rounding_bound_of_the_direct_phasor() {
-        let n_steps = 100_000;
-        let mut run = paper::run(n_steps);
-        run.dt = 1.0 / 4096.0;
-        let sys = CoupledSystem::new(&paper::vehicle().layout().unwrap(), None, &run)
-            .expect("rigid-track system");
+        let (n_steps, dt) = (100_000, 1.0 / 4096.0);
         // ωΔt from 0.003 to 3.9 rad (the last beyond π: the rotation does not care)
         let omegas = [12.0, 1000.0, 5000.0, 9000.0, 16000.0];
-        let amplitudes = [1.0; 5];
-        let mut input = SampledIrregularity::new(&sys, &omegas, &amplitudes, 7, 0, 8, 1);
-        let mut r = vec![[0.0; LANES]; sys.n_wheels()];
+        let mut phasors = StepPhasors::new(&omegas, dt);
         let bound = (4.0 * (REANCHOR - 1) as f64 + 2.0) * f64::EPSILON;
         let mut worst = [0.0f64; 5];
         for n in 0..=n_steps {
-            input.irregularity(n, &mut r);
-            let t = n as f64 * run.dt;
+            let now = phasors.at(n);
+            let t = n as f64 * dt;
             for (k, &w) in omegas.iter().enumerate() {
-                let drift = (input.now[k] - C64::from_polar(1.0, w * t)).norm();
+                let drift = (now[k] - C64::from_polar(1.0, w * t)).norm();
                 if n % REANCHOR == 0 {
                     assert_eq!(drift, 0.0, "step {n} is re-anchored to the direct value");
                 }
@@ -304,5 +326,41 @@ mod tests {
         }
         // the rotation is used between anchors (a drift of exactly zero would mean it is not)
         assert!(worst.iter().any(|&e| e > 0.0));
+    }
+
+    /// The pseudo excitation's columns are `α_k cos(ω_k (t − t_j))` and `α_k sin(ω_k (t − t_j))`
+    /// to within 1e-12 of `α_k` over the paper's run (the direct formula's own rounding of
+    /// `ω_k t`, up to 4e3 rad here, is about 5e-13), the ramp included, whatever the steps
+    /// asked for (a restart re-anchors), and the unused columns stay zero.
+    #[test]
+    fn the_pseudo_excitation_is_the_direct_phasor() {
+        let sys = CoupledSystem::new(&paper::vehicle().layout().unwrap(), None, &paper::run(5580))
+            .expect("rigid-track system");
+        let lags = sys.wheel_lags();
+        let (omegas, amplitudes) = ([3.1, 97.0, 640.0], [1e-3, 2e-4, 3e-6]);
+        for start in [Start::Steady, Start::Ramp { duration: 0.5 }] {
+            let mut input =
+                PseudoExcitation::new(&omegas, &amplitudes, &lags, sys.run.dt, start, 1);
+            let mut r = vec![[f64::NAN; LANES]; lags.len()];
+            for n in (0..=5580).chain([17, 16, 3000]) {
+                input.irregularity(n, &mut r);
+                let t = n as f64 * sys.run.dt;
+                for (k, (&w, &a)) in omegas.iter().zip(&amplitudes).enumerate() {
+                    let alpha = start.ramp(t) * a;
+                    for (j, &lag) in lags.iter().enumerate() {
+                        let phase = w * t - w * lag;
+                        let (c, s) = (r[j][2 * k], r[j][2 * k + 1]);
+                        assert!(
+                            (c - alpha * phase.cos()).abs() <= 1e-12 * a
+                                && (s - alpha * phase.sin()).abs() <= 1e-12 * a,
+                            "step {n}, ω {w}, wheel {j}: {c}, {s}"
+                        );
+                    }
+                }
+                assert!(r
+                    .iter()
+                    .all(|row| row[2 * omegas.len()..].iter().all(|&v| v == 0.0)));
+            }
+        }
     }
 }

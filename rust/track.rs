@@ -580,6 +580,8 @@ impl TrackModel {
     }
 
     /// The dynamic stiffness `K + s C + s² M` (`s = iω` for harmonic motion `e^{iωt}`).
+    // inlined into each instruction-set version of the steady start (`harmonic::unit_state`)
+    #[inline(always)]
     pub fn dynamic_stiffness(&self, s: C64) -> Result<SymBanded<C64>> {
         let s2 = s * s;
         SymBanded::combine3(&self.stiffness, &self.damping, &self.mass, |k, c, m| {
