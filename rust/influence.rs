@@ -363,14 +363,29 @@ impl WheelInfluence {
 
     /// The contact correction of the track's uncoupled solve, `x += Σ_j Y_j λ_j` on the rows of
     /// `x` (`λ_j`: `lam[j * NL ..][..NL]`); a row that several wheels reach adds them in
-    /// ascending order. Run by run of rows that the same wheels reach ([`Self::index_runs`]),
-    /// each row read and written once for up to [`RUN_WHEELS`] wheels: the rows stream from the
-    /// L2 cache, and the paper car's two wheels a bogie reach nearly the same rows (a wheel
-    /// after another over its whole range took 1.7x as long). A loop of its own, not a test in
-    /// every row of the history pass: that cost a train's pass 15 % and the paper car's march
-    /// 5 % (`march_cycles`: 36.6 against 38.5 ns a row-step).
+    /// ascending order. Rows of two lanes or more go run by run of rows that the same wheels
+    /// reach ([`Self::index_runs`]), each row read and written once for up to [`RUN_WHEELS`]
+    /// wheels: the rows stream from the L2 cache, and the paper car's two wheels a bogie reach
+    /// nearly the same rows (on its rows alone 1.5x, 1.7x and 1.6x faster than wheel after wheel
+    /// for 2, 3 and 4 lanes). Rows of one lane go wheel after wheel over each range, which is
+    /// 1.3x faster there. A loop of its own, not a test in every row of the history pass: that
+    /// cost a train's pass 15 % and the paper car's march 5 % (`march_cycles`: 36.6 against
+    /// 38.5 ns a row-step).
     #[inline(always)]
     pub(crate) fn add_correction<const NL: usize>(&self, lam: &[Lane], x: &mut [Row<NL>]) {
+        if NL == 1 {
+            for (j, (yj, &(lo, hi))) in self.y.iter().zip(&self.range).enumerate() {
+                let lj: [Lane; NL] = std::array::from_fn(|g| lam[j * NL + g]);
+                for (row, &yi) in x[lo..hi].iter_mut().zip(yj) {
+                    for g in 0..NL {
+                        for q in 0..LANES {
+                            row[g][q] = yi.mul_add(lj[g][q], row[g][q]);
+                        }
+                    }
+                }
+            }
+            return;
+        }
         for run in &self.runs {
             let (lo, hi) = (run.lo as usize, run.hi as usize);
             for wheels in self.run_wheels[run.first as usize..run.end as usize].chunks(RUN_WHEELS) {
@@ -534,30 +549,41 @@ mod tests {
                 .map(|i| 1.0 / (1.0 + (i * 7 + j * 3) as f64))
                 .collect();
         }
-        let lam: Vec<Lane> = (0..nw * 2)
-            .map(|k| std::array::from_fn(|q| (k * LANES + q) as f64 * 0.37 - 3.1))
-            .collect();
-        let start: Vec<Row<2>> = (0..n)
-            .map(|i| std::array::from_fn(|g| std::array::from_fn(|q| (i + g + q) as f64 * 1e-3)))
-            .collect();
         w.index_runs();
-        let mut x = start.clone();
-        w.add_correction::<2>(&lam, &mut x);
-        for i in 0..n {
-            let mut want = start[i];
-            for j in (0..nw).filter(|&j| (w.range[j].0..w.range[j].1).contains(&i)) {
-                for g in 0..2 {
-                    for q in 0..LANES {
-                        want[g][q] =
-                            w.y[j][i - w.range[j].0].mul_add(lam[j * 2 + g][q], want[g][q]);
+        // rows of one lane (wheel after wheel), and of two, three and four (run by run)
+        fn check<const NL: usize>(w: &WheelInfluence, n: usize) {
+            let nw = w.y.len();
+            let lam: Vec<Lane> = (0..nw * NL)
+                .map(|k| std::array::from_fn(|q| (k * LANES + q) as f64 * 0.37 - 3.1))
+                .collect();
+            let start: Vec<Row<NL>> = (0..n)
+                .map(|i| {
+                    std::array::from_fn(|g| std::array::from_fn(|q| (i + g + q) as f64 * 1e-3))
+                })
+                .collect();
+            let mut x = start.clone();
+            w.add_correction::<NL>(&lam, &mut x);
+            for i in 0..n {
+                let mut want = start[i];
+                for j in (0..nw).filter(|&j| (w.range[j].0..w.range[j].1).contains(&i)) {
+                    for g in 0..NL {
+                        for q in 0..LANES {
+                            want[g][q] =
+                                w.y[j][i - w.range[j].0].mul_add(lam[j * NL + g][q], want[g][q]);
+                        }
                     }
                 }
+                assert!(
+                    (0..NL)
+                        .all(|g| (0..LANES).all(|q| x[i][g][q].to_bits() == want[g][q].to_bits())),
+                    "row {i}, {NL} lanes"
+                );
             }
-            assert!(
-                (0..2).all(|g| (0..LANES).all(|q| x[i][g][q].to_bits() == want[g][q].to_bits())),
-                "row {i}"
-            );
         }
+        check::<1>(&w, n);
+        check::<2>(&w, n);
+        check::<3>(&w, n);
+        check::<4>(&w, n);
     }
 
     /// Cancellation stops the set-up with `Cancelled`.
