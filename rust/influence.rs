@@ -296,30 +296,32 @@ impl WheelInfluence {
 
     /// Cuts the rows the ranges cover into runs that the same wheels reach, for
     /// [`Self::add_correction`]: the cut points are the ranges' ends; a run's wheels ascend.
+    /// In place, with no allocation once the buffers have grown (a block without a table
+    /// calls it every step).
     pub(crate) fn index_runs(&mut self) {
         let at = |i: usize| u32::try_from(i).expect("track rows and wheels fit u32");
-        let mut cuts: Vec<usize> = self
-            .range
-            .iter()
-            .filter(|(lo, hi)| lo < hi)
-            .flat_map(|&(lo, hi)| [lo, hi])
-            .collect();
-        cuts.sort_unstable();
-        cuts.dedup();
         self.runs.clear();
         self.run_wheels.clear();
-        for w in cuts.windows(2) {
+        let covered = || self.range.iter().filter(|(lo, hi)| lo < hi);
+        // from the first covered row, each run ends at the nearest range end after its start
+        let mut next = covered().map(|&(lo, _)| lo).min();
+        while let Some(lo) = next {
+            next = covered()
+                .flat_map(|&(a, b)| [a, b])
+                .filter(|&c| c > lo)
+                .min();
+            let Some(hi) = next else { break };
             let first = self.run_wheels.len();
-            // the ranges start and end at cuts: one that holds row w[0] holds the whole run
-            for (j, &(lo, hi)) in self.range.iter().enumerate() {
-                if lo <= w[0] && w[0] < hi {
+            // the ranges start and end at cuts: one that holds row lo holds the whole run
+            for (j, &(a, b)) in self.range.iter().enumerate() {
+                if a <= lo && lo < b {
                     self.run_wheels.push(at(j));
                 }
             }
             if self.run_wheels.len() > first {
                 self.runs.push(CoverRun {
-                    lo: at(w[0]),
-                    hi: at(w[1]),
+                    lo: at(lo),
+                    hi: at(hi),
                     first: at(first),
                     end: at(self.run_wheels.len()),
                 });
@@ -374,16 +376,7 @@ impl WheelInfluence {
     #[inline(always)]
     pub(crate) fn add_correction<const NL: usize>(&self, lam: &[Lane], x: &mut [Row<NL>]) {
         if NL == 1 {
-            for (j, (yj, &(lo, hi))) in self.y.iter().zip(&self.range).enumerate() {
-                let lj: [Lane; NL] = std::array::from_fn(|g| lam[j * NL + g]);
-                for (row, &yi) in x[lo..hi].iter_mut().zip(yj) {
-                    for g in 0..NL {
-                        for q in 0..LANES {
-                            row[g][q] = yi.mul_add(lj[g][q], row[g][q]);
-                        }
-                    }
-                }
-            }
+            self.add_wheel_by_wheel(lam, x);
             return;
         }
         for run in &self.runs {
@@ -394,6 +387,21 @@ impl WheelInfluence {
                     2 => self.add_run::<NL, 2>(lam, &mut x[lo..hi], lo, wheels),
                     3 => self.add_run::<NL, 3>(lam, &mut x[lo..hi], lo, wheels),
                     _ => self.add_run::<NL, RUN_WHEELS>(lam, &mut x[lo..hi], lo, wheels),
+                }
+            }
+        }
+    }
+
+    /// [`Self::add_correction`] wheel after wheel, each over its whole range.
+    #[inline(always)]
+    fn add_wheel_by_wheel<const NL: usize>(&self, lam: &[Lane], x: &mut [Row<NL>]) {
+        for (j, (yj, &(lo, hi))) in self.y.iter().zip(&self.range).enumerate() {
+            let lj: [Lane; NL] = std::array::from_fn(|g| lam[j * NL + g]);
+            for (row, &yi) in x[lo..hi].iter_mut().zip(yj) {
+                for g in 0..NL {
+                    for q in 0..LANES {
+                        row[g][q] = yi.mul_add(lj[g][q], row[g][q]);
+                    }
                 }
             }
         }
@@ -530,7 +538,8 @@ mod tests {
     /// and disjoint ranges, and rows that more than [`RUN_WHEELS`] wheels reach).
     #[test]
     fn the_correction_adds_the_covering_wheels_in_order() {
-        // rows 14 and 15 are reached by five wheels: more than a run takes in one pass
+        // rows 14 and 15 are reached by five wheels (more than a run takes in one pass); rows
+        // 0..5, 25..30 and 55..60 by none
         let (n, nw) = (60, 9);
         let mut w = WheelInfluence::empty(nw);
         w.range = vec![
@@ -540,9 +549,9 @@ mod tests {
             (10, 20),
             (20, 25),
             (12, 18),
-            (5, 45),
+            (5, 24),
             (14, 16),
-            (0, 60),
+            (8, 22),
         ];
         for (j, &(lo, hi)) in w.range.clone().iter().enumerate() {
             w.y[j] = (lo..hi)

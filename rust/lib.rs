@@ -18,8 +18,8 @@
 //!    column-independent part of each step's contact coupling, tabled once a run),
 //!    [`observation`] (what a step records), [`block`] (a block's state, input and
 //!    recorder), [`stepper`] (the coupled step, contact coupled exactly by a Schur complement
-//!    on the four wheel–rail forces, and its march), [`harmonic`] (the frozen-contact steady state used as a start) and
-//!    [`outputs`] (the linear functionals that are stored);
+//!    on the four wheel–rail forces, and its march), [`harmonic`] (the frozen-contact steady
+//!    state used as a start) and [`outputs`] (the linear functionals that are stored);
 //! 4. drivers — [`excitation`] (pseudo and sampled irregularity inputs), [`schedule`] (column
 //!    blocks and their queue over threads), [`pem`], [`monte_carlo`], with [`progress`] for
 //!    progress and cancellation;
